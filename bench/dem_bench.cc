@@ -1,0 +1,181 @@
+// fe2dem-bench-dem: the standard periodic RVE of ../shared/peers/README.md (radii uniform in
+// [0.9, 1.1] mm, 2650 kg/m^3, gas at packing fraction 0.30, frictionless compaction to 100 kPa,
+// then mu = 0.5 and isochoric simple shear L_xy = 2.2222 1/s with dt = 4.5 us), single thread.
+// Only the shear loop is timed. --json prints one JSON object.
+#include <fe2dem/micro/packing.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <iostream>
+#include <string>
+
+using namespace fe2dem::micro;
+
+namespace
+{
+  struct Options
+  {
+    int           dim   = 3;
+    std::size_t   n     = 8000;
+    unsigned long steps = 20000;
+    int           tile  = 1;
+    std::string   gas;
+    bool          json = false;
+  };
+
+  [[noreturn]] void usage(const char *why)
+  {
+    std::fprintf(stderr,
+                 "fe2dem-bench-dem: %s\n"
+                 "usage: fe2dem-bench-dem [--dim 2|3] [--n N] [--steps S] [--tile K] [--gas FILE] [--json]\n"
+                 "  --tile K   compact N particles, then shear the K^dim periodic replicas (N K^dim particles)\n"
+                 "  --gas FILE start from a peer gas file (../shared/peers/common/gen_init.py) instead\n",
+                 why);
+    std::exit(2);
+  }
+
+  Options parse(int argc, char **argv)
+  {
+    Options o;
+    for (int a = 1; a < argc; ++a)
+      {
+        const std::string arg = argv[a];
+        auto value = [&]() -> std::string {
+          if (a + 1 >= argc)
+            usage(("missing value after " + arg).c_str());
+          return argv[++a];
+        };
+        try
+          {
+            if (arg == "--dim")
+              o.dim = std::stoi(value());
+            else if (arg == "--n")
+              o.n = std::stoul(value());
+            else if (arg == "--steps")
+              o.steps = std::stoul(value());
+            else if (arg == "--tile")
+              o.tile = std::stoi(value());
+            else if (arg == "--gas")
+              o.gas = value();
+            else if (arg == "--json")
+              o.json = true;
+            else if (arg == "--help" || arg == "-h")
+              usage("help");
+            else
+              usage(("unknown option " + arg).c_str());
+          }
+        catch (const std::logic_error &)
+          {
+            usage(("bad value for " + arg).c_str());
+          }
+      }
+    if (o.dim != 2 && o.dim != 3)
+      usage("--dim must be 2 or 3");
+    if (o.n < 2 || o.tile < 1 || o.steps < 1)
+      usage("--n >= 2, --tile >= 1, --steps >= 1");
+    return o;
+  }
+
+  template <int dim>
+  int run(const Options &o)
+  {
+    using System             = DemSystem<dim, LinearSpringDashpot>;
+    const double r_min       = 0.9e-3, r_max = 1.1e-3, density = 2650.0, dt = 4.5e-6;
+    const double thickness   = dim == 2 ? 2.0e-3 : 1.0; // 2D: disks as cylinders one diameter thick
+    LinearSpringDashpot::Parameters law;
+    law.kn = 1e5, law.kt = 5e4, law.friction = 0.0;
+    // c_n = 0.2775 N s/m for two 1 mm spheres, as LAMMPS' gamma_n = 5e4 1/s in the peer scripts
+    law.damping_ratio = 0.186;
+    IntegrationParameters integration;
+    integration.time_step = dt, integration.density = density, integration.thickness = thickness;
+    integration.local_damping = 0.2; // compaction only
+
+    Packing<dim> gas;
+    if (!o.gas.empty())
+      {
+        if constexpr (dim == 3)
+          gas = read_peer_gas(o.gas);
+      }
+    else
+      gas = lattice_gas<dim>(o.n, r_min, r_max, 0.30, 12345, thickness);
+
+    const auto t_prep = std::chrono::steady_clock::now();
+    System     compact(gas.cell, gas.x, gas.radius, law, integration);
+    CompactionParameters cp;
+    cp.target_pressure = 1e5;
+    const CompactionReport rep = compress_isotropic(compact, cp);
+    compact.zero_velocities();
+    relax(compact, 1e-3, 2000);
+
+    Packing<dim> dense;
+    dense.cell = PeriodicCell<dim>(compact.cell().matrix());
+    dense.x    = compact.particles().x;
+    dense.radius = compact.particles().radius;
+    if (o.tile > 1)
+      dense = tile(dense, o.tile);
+    integration.local_damping = 0.0;
+    law.friction              = 0.5;
+    System shear(dense.cell, dense.x, dense.radius, law, integration);
+    shear.step(shear.cell().matrix()); // settle one step so that contacts are counted
+    const double prep_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_prep).count();
+
+    // isochoric simple shear: H(t) = (I + gamma_dot t e_x (x) e_y) H0, evaluated from the path
+    const double   gamma_dot = 0.2 / (20000 * dt);
+    const Mat<dim> H0        = shear.cell().matrix();
+    double         contacts  = 0.0;
+    const auto     t0        = std::chrono::steady_clock::now();
+    for (unsigned long k = 1; k <= o.steps; ++k)
+      {
+        Mat<dim> F = Mat<dim>::Identity();
+        F(0, 1)    = gamma_dot * dt * k;
+        shear.step(F * H0);
+        contacts += shear.n_touching();
+      }
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    shear.compute_forces();
+    const auto d = shear.diagnostics();
+    contacts /= o.steps;
+    const double n = static_cast<double>(shear.n_particles());
+    if (o.json)
+      std::printf("{\"dim\": %d, \"n_particles\": %zu, \"n_steps\": %lu, \"n_contacts_mean\": %.1f, "
+                  "\"wall_seconds\": %.4f, \"particle_steps_per_second\": %.4e, "
+                  "\"contact_steps_per_second\": %.4e, \"ns_per_contact_step\": %.2f, "
+                  "\"compaction_steps\": %lu, \"compaction_converged\": %s, \"packing_fraction_compacted\": %.4f, "
+                  "\"coordination_compacted\": %.3f, \"pressure_compacted\": %.1f, \"shear_strain\": %.4f, "
+                  "\"sigma_xy\": %.2f, \"pressure\": %.1f, \"coordination\": %.3f, \"n_rebuilds\": %lu, "
+                  "\"preparation_seconds\": %.2f}\n",
+                  dim, shear.n_particles(), o.steps, contacts, wall, n * o.steps / wall, contacts * o.steps / wall,
+                  1e9 * wall / (contacts * o.steps), rep.steps, rep.converged ? "true" : "false",
+                  rep.packing_fraction, rep.coordination, rep.pressure, gamma_dot * dt * o.steps,
+                  d.stress(0, 1), d.pressure, d.coordination, shear.n_rebuilds(), prep_seconds);
+    else
+      {
+        std::printf("compaction: %lu steps (%s), phi = %.4f, Z = %.3f, p = %.1f Pa\n", rep.steps,
+                    rep.converged ? "converged" : "NOT converged", rep.packing_fraction, rep.coordination, rep.pressure);
+        std::printf("shear: N = %zu, %lu steps, mean contacts %.1f, %.3f s, %.3e particle-steps/s, "
+                    "%.3e contact-steps/s (%.1f ns per contact-step)\n",
+                    shear.n_particles(), o.steps, contacts, wall, n * o.steps / wall, contacts * o.steps / wall,
+                    1e9 * wall / (contacts * o.steps));
+        std::printf("end: gamma = %.4f, sigma_xy = %.1f Pa, p = %.1f Pa, Z = %.3f, rebuilds %lu\n",
+                    gamma_dot * dt * o.steps, d.stress(0, 1), d.pressure, d.coordination, shear.n_rebuilds());
+      }
+    return 0;
+  }
+} // namespace
+
+int main(int argc, char **argv)
+{
+  const Options o = parse(argc, argv);
+  try
+    {
+      if (!o.gas.empty() && o.dim != 3)
+        usage("--gas files are 3D");
+      return o.dim == 2 ? run<2>(o) : run<3>(o);
+    }
+  catch (const std::exception &e)
+    {
+      std::fprintf(stderr, "fe2dem-bench-dem: error: %s\n", e.what());
+      return 1;
+    }
+}

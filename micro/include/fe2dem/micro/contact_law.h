@@ -1,0 +1,138 @@
+// What a contact law sees and returns. A law is a struct with a name, a Parameters aggregate
+// (validate + prm declare/parse), a History<dim> (trivially copyable, one per contact row) and
+//   template <int dim, class Features> static ContactForce<dim> compute(geometry, parameters, history, dt, energy)
+// The kernel in dem_system.cc loops over the contacts and calls it (DESIGN.md, "micro/").
+#pragma once
+
+#include <fe2dem/micro/types.h>
+
+#include <cmath>
+
+namespace fe2dem::micro
+{
+  /// Tangential quantities: in 2D a scalar along t = (-n_y, n_x), in 3D a vector normal to n.
+  template <int dim>
+  using Tangent = Rot<dim>;
+
+  template <int dim>
+  struct ContactGeometry
+  {
+    Vec<dim> n;           ///< unit normal from particle i to particle j
+    double   overlap;     ///< r_i + r_j - |l| (> 0 in contact)
+    Vec<dim> v_rel;       ///< velocity of j's contact point relative to i's (affine part L l included)
+    Rot<dim> omega_i, omega_j; ///< total angular velocities (cell spin included)
+    double   r_eff;       ///< r_i r_j / (r_i + r_j)
+    double   m_eff;       ///< m_i m_j / (m_i + m_j)
+  };
+
+  template <int dim>
+  struct ContactForce
+  {
+    Vec<dim> f;         ///< force on j (on i: -f), applied at the contact point
+    Rot<dim> couple;    ///< pure couple on j (on i: -couple), from rolling resistance
+    double   fn;        ///< normal force (> 0 repulsive), for diagnostics
+    bool     sliding;   ///< at the Coulomb limit
+  };
+
+  /// Dissipation increments of one contact over one step (kept only with energy tracking).
+  struct ContactDissipation
+  {
+    double dashpot  = 0.0;
+    double friction = 0.0;
+    double rolling  = 0.0;
+  };
+
+  /// What a scene needs, decided once per run segment and fixed at compile time in the kernel.
+  template <bool tangential_, bool rolling_, bool energy_, bool kinetic_stress_>
+  struct Features
+  {
+    static constexpr bool tangential     = tangential_;     ///< tangential forces, hence torques
+    static constexpr bool rolling        = rolling_;        ///< rolling-resistance couples
+    static constexpr bool rotation       = tangential_ || rolling_;
+    static constexpr bool energy         = energy_;         ///< dissipation bookkeeping
+    static constexpr bool kinetic_stress = kinetic_stress_; ///< kinetic term of the average stress
+  };
+
+  namespace tangent
+  {
+    inline Vec<2> direction(const Vec<2> &n) { return {-n.y(), n.x()}; }
+    inline double component(const Vec<2> &v, const Vec<2> &n) { return v.dot(direction(n)); }
+    inline Vec<3> component(const Vec<3> &v, const Vec<3> &n) { return v - v.dot(n) * n; }
+    inline Vec<2> to_vector(double ft, const Vec<2> &n) { return ft * direction(n); }
+    inline Vec<3> to_vector(const Vec<3> &ft, const Vec<3> &) { return ft; }
+
+    /// Carries a tangential history with its contact from the last step's plane to the current one:
+    /// projection onto the plane normal to n with the magnitude kept, then the twist about n by the
+    /// mean spin of the pair (the rotation of the contact frame; YADE ScGeom, Šmilauer 2010, sec. 2.2).
+    /// In 2D the scalar along t rotates with t exactly.
+    inline void rotate_with_contact(double &, const Vec<2> &, double, double, double) {}
+    inline void rotate_with_contact(Vec<3> &h, const Vec<3> &n, const Vec<3> &omega_i, const Vec<3> &omega_j,
+                                    double dt)
+    {
+      const double old_sq = h.squaredNorm();
+      if (old_sq == 0.0)
+        return;
+      h -= h.dot(n) * n;
+      const double new_sq = h.squaredNorm();
+      if (new_sq > 0.0)
+        h *= std::sqrt(old_sq / new_sq);
+      const double twist = 0.5 * (omega_i + omega_j).dot(n) * dt;
+      if (twist != 0.0)
+        h = std::cos(twist) * h + std::sin(twist) * n.cross(h);
+    }
+
+    /// Rolling: relative rotation rate of j with respect to i, normal to the contact axis in 3D.
+    inline double rolling_rate(double omega_i, double omega_j, const Vec<2> &) { return omega_j - omega_i; }
+    inline Vec<3> rolling_rate(const Vec<3> &omega_i, const Vec<3> &omega_j, const Vec<3> &n)
+    {
+      const Vec<3> w = omega_j - omega_i;
+      return w - w.dot(n) * n;
+    }
+
+    inline double magnitude(double a) { return std::abs(a); }
+    inline double magnitude(const Vec<3> &a) { return a.norm(); }
+  } // namespace tangent
+
+  /// Coulomb cap |h| <= limit; returns true if the contact slides, and the slip (|trial| - limit).
+  template <class T>
+  inline bool cap(T &h, double limit, double &excess)
+  {
+    const double sq = squared_norm(h);
+    if (sq > limit * limit)
+      {
+        const double mag = std::sqrt(sq);
+        excess           = mag - limit;
+        h *= limit / mag;
+        return true;
+      }
+    excess = 0.0;
+    return false;
+  }
+
+  /// Elastic-plastic spring-dashpot rolling resistance (Ai, Chen, Rotter & Ooi, Powder Technol. 206
+  /// (2011) 269, model C without its damper): M_r -= k_r dtheta_r, |M_r| <= mu_r R* f_n, with
+  /// k_r = 2.25 k_n mu_r^2 R*^2 (their eq. 14) unless set.
+  struct RollingResistance
+  {
+    double mu_r      = 0.0; ///< rolling friction coefficient (0: off)
+    double stiffness = 0.0; ///< k_r in N m/rad (0: Ai et al.'s estimate)
+
+    double k_r(double kn, double r_eff) const
+    {
+      return stiffness > 0.0 ? stiffness : 2.25 * kn * mu_r * mu_r * r_eff * r_eff;
+    }
+
+    template <int dim, bool energy>
+    void apply(Rot<dim> &moment, const ContactGeometry<dim> &g, double kn, double fn, double dt,
+               ContactDissipation *dissipation) const
+    {
+      tangent::rotate_with_contact(moment, g.n, g.omega_i, g.omega_j, dt);
+      const double kr = k_r(kn, g.r_eff);
+      moment -= kr * dt * tangent::rolling_rate(g.omega_i, g.omega_j, g.n);
+      double excess = 0.0;
+      if (cap(moment, mu_r * g.r_eff * std::max(fn, 0.0), excess))
+        if constexpr (energy)
+          dissipation->rolling += tangent::magnitude(moment) * excess / kr;
+    }
+  };
+} // namespace fe2dem::micro

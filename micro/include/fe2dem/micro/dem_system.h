@@ -1,0 +1,162 @@
+// The periodic DEM engine: particles in a deformable periodic cell, one contact law, leapfrog
+// integration with rotations, Cundall's local damping, homogenized outputs.
+#pragma once
+
+#include <fe2dem/micro/contact_laws.h>
+#include <fe2dem/micro/neighbor_list.h>
+#include <fe2dem/micro/particles.h>
+#include <fe2dem/micro/periodic_cell.h>
+
+#include <string>
+#include <vector>
+
+namespace dealii
+{
+  class ParameterHandler;
+}
+
+namespace fe2dem::micro
+{
+  struct IntegrationParameters
+  {
+    double time_step        = 1e-6; ///< s
+    double density          = 2650; ///< kg/m^3
+    double thickness        = 1.0;  ///< 2D only: disk (cylinder) thickness, m
+    double local_damping    = 0.0;  ///< Cundall's non-viscous damping coefficient alpha in [0, 1)
+    double skin_ratio       = 0.2;  ///< Verlet skin / smallest radius
+    double time_step_safety = 0.9;  ///< a time step above safety * critical is refused
+    double coordination_estimate = 0.0; ///< Z used by the critical time step before contacts exist (0: 2 dim + 1)
+    bool   kinetic_stress   = false;    ///< add the kinetic term of velocity fluctuations to the stress
+    bool   track_energy     = false;    ///< dissipation bookkeeping (energy balance)
+    double runaway_factor   = 100.0;    ///< kinetic energy above this times the energy supplied is an error
+
+    void        validate(int dim) const;
+    static void declare(dealii::ParameterHandler &prm);
+    void        parse(dealii::ParameterHandler &prm);
+  };
+
+  /// Homogenized state of the RVE (lecture week 7; Thornton, Géotechnique 50 (2000) 43 for Z_m).
+  template <int dim>
+  struct Diagnostics
+  {
+    Mat<dim>    stress;                 ///< Love-Weber (+ kinetic) average stress, tension positive
+    Mat<dim>    fabric;                 ///< F = (1/Nc) sum n (x) n over touching contacts
+    double      pressure            = 0; ///< -tr(sigma)/dim, positive in compression
+    std::size_t n_contacts          = 0;
+    std::size_t n_sliding           = 0;
+    double      coordination        = 0; ///< Z = 2 Nc / Np
+    double      mechanical_coordination = 0; ///< Z_m = (2 Nc - N1) / (Np - N0 - N1)
+    double      packing_fraction    = 0;
+    double      unbalanced_force_ratio = 0; ///< mean |net force| / mean |contact force|
+    double      kinetic_energy      = 0;
+    double      max_overlap_ratio   = 0; ///< max overlap / r_eff
+  };
+
+  /// Energy bookkeeping: boundary work = elastic + friction + damping + kinetic (+ initial energy).
+  struct EnergyBalance
+  {
+    double boundary_work = 0, elastic = 0, kinetic = 0;
+    double friction = 0, dashpot = 0, local_damping = 0, rolling = 0;
+    double initial = 0; ///< elastic + kinetic energy at the start of the bookkeeping
+    double removed = 0; ///< kinetic energy taken out by zero_velocities()
+    double dissipated() const { return friction + dashpot + local_damping + rolling; }
+    /// (work + initial) - (stored + dissipated + kinetic + removed)
+    double residual() const { return boundary_work + initial - (elastic + kinetic + dissipated() + removed); }
+  };
+
+  template <int dim, class Law>
+  class DemSystem
+  {
+  public:
+    using LawParameters = typename Law::Parameters;
+    using History       = typename Law::template History<dim>;
+
+    /// Particles at real positions x (any image) with radii, in the given cell.
+    DemSystem(const PeriodicCell<dim> &cell, const std::vector<Vec<dim>> &positions, const std::vector<double> &radii,
+              const LawParameters &law, const IntegrationParameters &integration);
+
+    /// Contact pass at the current configuration: forces, torques, stress (once per configuration;
+    /// a second call before advance() does nothing).
+    void compute_forces();
+    /// Integrates to t + dt with the cell matrix H_next at t + dt (the driver's choice).
+    void advance(const Mat<dim> &H_next);
+    /// One step with a prescribed next cell matrix.
+    void step(const Mat<dim> &H_next)
+    {
+      compute_forces();
+      advance(H_next);
+    }
+
+    // --- state
+    const PeriodicCell<dim>   &cell() const { return cell_; }
+    PeriodicCell<dim>         &cell() { return cell_; }
+    const Particles<dim>      &particles() const { return p_; }
+    Particles<dim>            &particles() { return p_; }
+    const PairList            &pairs() const { return pairs_; }
+    const std::vector<History> &histories() const { return history_; }
+    std::size_t                n_particles() const { return p_.size(); }
+    double                     time() const { return time_; }
+    unsigned long              step_count() const { return steps_; }
+    double                     time_step() const { return integration_.time_step; }
+    const LawParameters       &law_parameters() const { return law_; }
+    void                       set_law_parameters(const LawParameters &law);
+    const IntegrationParameters &integration_parameters() const { return integration_; }
+    void                       set_local_damping(double alpha);
+    /// Velocity gradient applied over the last step (H_{n+1} - H_n) H_{n+1/2}^{-1} / dt.
+    const Mat<dim>            &velocity_gradient() const { return L_; }
+
+    /// Average stress of the last force pass (contact part, plus the kinetic part when asked).
+    Mat<dim> stress() const { return stress_contact_ + stress_kinetic_; }
+    const Mat<dim> &contact_stress() const { return stress_contact_; }
+    std::size_t     n_touching() const { return n_touching_; }
+    unsigned long   n_rebuilds() const { return n_rebuilds_; }
+
+    Diagnostics<dim> diagnostics() const;
+    double           kinetic_energy() const;
+    double           elastic_energy() const;
+    EnergyBalance    energy_balance() const;
+    /// Restarts the energy bookkeeping from the current state (initial = elastic + kinetic now).
+    void             reset_energy_balance();
+
+    /// Critical time step estimate for the current contacts (see dem_system.cc for the formula).
+    double critical_time_step() const;
+
+    /// Zeroes all velocities (translational and angular fluctuations).
+    void zero_velocities();
+    /// Forces a Verlet-list rebuild (wrap, spatial re-sort, pair search, history merge).
+    void rebuild_neighbor_list();
+
+  private:
+    template <class F>
+    void contact_pass();
+    template <class F>
+    void integrate(const Mat<dim> &H_next);
+    void check_finite_and_bounded() const;
+    bool needs_rebuild(const Mat<dim> &H) const;
+
+    PeriodicCell<dim>     cell_;
+    Particles<dim>        p_;
+    LawParameters         law_;
+    IntegrationParameters integration_;
+
+    PairList             pairs_;
+    std::vector<History> history_;
+    std::vector<Vec<dim>> s_ref_;   ///< reduced positions at the last rebuild
+    Mat<dim>             H_ref_;    ///< cell at the last rebuild
+    double               skin_ = 0, max_radius_ = 0;
+    double               max_displacement_sq_ = 0; ///< max |H (s - s_ref)|^2 of the last step
+
+    Mat<dim>    L_ = Mat<dim>::Zero();
+    Mat<dim>    stress_contact_ = Mat<dim>::Zero(), stress_kinetic_ = Mat<dim>::Zero();
+    std::size_t n_touching_ = 0, n_sliding_ = 0;
+    double      time_ = 0;
+    unsigned long steps_ = 0, n_rebuilds_ = 0;
+
+    EnergyBalance energy_;
+    double        kinetic_energy_ = 0; ///< of the last step (half-step velocities)
+    bool          forces_current_ = false;
+  };
+
+  /// Verifies the time step against the estimate and throws InputError naming "time step" otherwise.
+  void check_time_step(double time_step, double critical, double safety);
+} // namespace fe2dem::micro

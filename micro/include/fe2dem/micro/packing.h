@@ -1,0 +1,78 @@
+// Initial states: a jittered-lattice gas, tiling, the peers' text gas files, isotropic servo compaction.
+#pragma once
+
+#include <fe2dem/micro/dem_system.h>
+
+#include <cstdint>
+#include <random>
+#include <string>
+#include <vector>
+
+namespace fe2dem::micro
+{
+  template <int dim>
+  struct Packing
+  {
+    PeriodicCell<dim>     cell;
+    std::vector<Vec<dim>> x;
+    std::vector<double>   radius;
+  };
+
+  /// Uniform doubles in [0,1) from the standardized mt19937_64 sequence (same numbers on every platform).
+  class Random
+  {
+  public:
+    explicit Random(uint64_t seed) : engine_(seed) {}
+    double uniform() { return static_cast<double>(engine_() >> 11) * 0x1.0p-53; }
+    double uniform(double a, double b) { return a + (b - a) * uniform(); }
+    uint64_t next() { return engine_(); }
+
+  private:
+    std::mt19937_64 engine_;
+  };
+
+  /// n particles with radii uniform in [r_min, r_max] at the given packing fraction in a cubic (square)
+  /// periodic cell, one per site of a simple cubic (square) lattice with random jitter, no overlaps
+  /// (the construction of ../shared/peers/common/gen_init.py). 2D volumes use the thickness.
+  template <int dim>
+  Packing<dim> lattice_gas(std::size_t n, double r_min, double r_max, double packing_fraction, uint64_t seed,
+                           double thickness = 1.0);
+
+  /// The k^dim periodic replicas of a packing in a cell k times larger (memory order by replica).
+  template <int dim>
+  Packing<dim> tile(const Packing<dim> &packing, int k);
+
+  /// Reads a peer gas file: the cube edge L on the first line, then "x y z r" per particle.
+  Packing<3> read_peer_gas(const std::string &file);
+
+  struct CompactionParameters
+  {
+    double target_pressure   = 1e5;  ///< Pa, positive in compression
+    double pressure_tolerance = 0.01; ///< relative
+    double unbalanced_tolerance = 0.01;
+    double max_strain_per_step = 2e-5; ///< cap of |eps_dot| dt
+    double response_steps      = 200;  ///< servo time constant in steps
+    unsigned long max_steps    = 200000;
+    unsigned      check_every  = 50;
+  };
+
+  struct CompactionReport
+  {
+    unsigned long steps = 0;
+    bool          converged = false;
+    double        pressure = 0, packing_fraction = 0, coordination = 0, unbalanced = 0;
+  };
+
+  /// Isotropic compaction of the periodic cell to the target pressure by servo control of the cell
+  /// (lecture, "Strain and stress-control": a' = (I + eps_dot dt) a), proportional form
+  /// eps_dot = (p - p_target) / (K tau), |eps_dot dt| capped, K the Voigt bulk modulus of the contact
+  /// network; stops when the pressure is within tolerance and the unbalanced-force ratio is below its
+  /// tolerance.
+  template <int dim, class Law>
+  CompactionReport compress_isotropic(DemSystem<dim, Law> &system, const CompactionParameters &parameters);
+
+  /// Runs at a fixed cell until the unbalanced-force ratio is below the tolerance (or max_steps).
+  template <int dim, class Law>
+  unsigned long relax(DemSystem<dim, Law> &system, double unbalanced_tolerance, unsigned long max_steps,
+                      unsigned check_every = 50);
+} // namespace fe2dem::micro

@@ -1,0 +1,70 @@
+// Small fixed-size vector algebra shared by the 2D (disk) and 3D (sphere) engine.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+
+namespace fe2dem::micro
+{
+  template <int dim>
+  using Vec = Eigen::Matrix<double, dim, 1>;
+  template <int dim>
+  using Mat = Eigen::Matrix<double, dim, dim>;
+
+  /// Angular quantities: a scalar (about the out-of-plane axis) in 2D, a vector in 3D.
+  template <int dim>
+  struct RotationTraits;
+  template <>
+  struct RotationTraits<2>
+  {
+    using type = double;
+    static type zero() { return 0.0; }
+  };
+  template <>
+  struct RotationTraits<3>
+  {
+    using type = Eigen::Vector3d;
+    static type zero() { return type::Zero(); }
+  };
+  template <int dim>
+  using Rot = typename RotationTraits<dim>::type;
+
+  /// omega x r (2D: omega along e_z).
+  inline Vec<2> cross(double omega, const Vec<2> &r) { return {-omega * r.y(), omega * r.x()}; }
+  inline Vec<3> cross(const Vec<3> &a, const Vec<3> &b) { return a.cross(b); }
+  /// r x f (2D: the e_z component).
+  inline double cross(const Vec<2> &r, const Vec<2> &f) { return r.x() * f.y() - r.y() * f.x(); }
+
+  inline double squared_norm(double a) { return a * a; }
+  inline double squared_norm(const Vec<3> &a) { return a.squaredNorm(); }
+  inline double dot_rot(double a, double b) { return a * b; }
+  inline double dot_rot(const Vec<3> &a, const Vec<3> &b) { return a.dot(b); }
+
+  /// Spin (axial vector of the skew part W = (L - L^T)/2) of a velocity gradient.
+  inline double spin(const Mat<2> &L) { return 0.5 * (L(1, 0) - L(0, 1)); }
+  inline Vec<3> spin(const Mat<3> &L)
+  {
+    return {0.5 * (L(2, 1) - L(1, 2)), 0.5 * (L(0, 2) - L(2, 0)), 0.5 * (L(1, 0) - L(0, 1))};
+  }
+
+  /// Bad user input (a parameter out of range, an unreadable file): the message names the cause.
+  class InputError : public std::runtime_error
+  {
+  public:
+    using std::runtime_error::runtime_error;
+  };
+
+  /// A simulation that cannot go on (NaN, runaway kinetic energy, cell too thin).
+  class SimulationError : public std::runtime_error
+  {
+  public:
+    using std::runtime_error::runtime_error;
+  };
+
+  /// Throws InputError naming the parameter, its value and what is allowed.
+  void require(bool condition, const std::string &parameter, double value, const std::string &allowed);
+} // namespace fe2dem::micro

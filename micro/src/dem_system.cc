@@ -1,0 +1,573 @@
+#include <fe2dem/micro/dem_system.h>
+
+#include <Eigen/LU>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <numeric>
+#include <sstream>
+#include <tuple>
+#include <type_traits>
+
+namespace fe2dem::micro
+{
+  namespace
+  {
+    template <class History>
+    History zero_history()
+    {
+      // Eigen's fixed-size vectors are plain arrays with user-written copies: bitwise copyable in fact
+      static_assert(std::is_trivially_destructible_v<History> && std::is_standard_layout_v<History>,
+                    "a contact history must be a plain aggregate of numbers");
+      History h;
+      std::memset(static_cast<void *>(&h), 0, sizeof(History));
+      return h;
+    }
+
+    /// Calls fn(Features<...>{}) with the four run-time switches turned into compile-time constants, so
+    /// that the inner loops carry no branch for what the scene does not need.
+    template <class Fn>
+    void with_features(bool tangential, bool rolling, bool energy, bool kinetic, Fn &&fn)
+    {
+      auto b4 = [&](auto t, auto r, auto e) {
+        if (kinetic)
+          fn(Features<decltype(t)::value, decltype(r)::value, decltype(e)::value, true>{});
+        else
+          fn(Features<decltype(t)::value, decltype(r)::value, decltype(e)::value, false>{});
+      };
+      auto b3 = [&](auto t, auto r) {
+        if (energy)
+          b4(t, r, std::true_type{});
+        else
+          b4(t, r, std::false_type{});
+      };
+      auto b2 = [&](auto t) {
+        if (rolling)
+          b3(t, std::true_type{});
+        else
+          b3(t, std::false_type{});
+      };
+      if (tangential)
+        b2(std::true_type{});
+      else
+        b2(std::false_type{});
+    }
+
+    inline double sign(double a) { return (a > 0.0) - (a < 0.0); }
+    inline void   damp(double &f, double v, double alpha) { f -= alpha * std::abs(f) * sign(v); }
+    inline void   damp(Vec<3> &f, const Vec<3> &v, double alpha)
+    {
+      for (int k = 0; k < 3; ++k)
+        f[k] -= alpha * std::abs(f[k]) * sign(v[k]);
+    }
+    inline void damp(Vec<2> &f, const Vec<2> &v, double alpha)
+    {
+      for (int k = 0; k < 2; ++k)
+        f[k] -= alpha * std::abs(f[k]) * sign(v[k]);
+    }
+  } // namespace
+
+  void check_time_step(double time_step, double critical, double safety)
+  {
+    if (!(time_step > 0.0) || !std::isfinite(time_step))
+      throw InputError("invalid value " + std::to_string(time_step) + " for parameter 'time step': allowed > 0");
+    if (time_step > safety * critical)
+      {
+        std::ostringstream msg;
+        msg << "parameter 'time step' = " << time_step << " s is above the critical time step estimate "
+            << critical << " s times the safety factor " << safety << " (= " << safety * critical
+            << " s); reduce the time step or the contact stiffness, or raise the density";
+        throw InputError(msg.str());
+      }
+  }
+
+  template <int dim, class Law>
+  DemSystem<dim, Law>::DemSystem(const PeriodicCell<dim> &cell, const std::vector<Vec<dim>> &positions,
+                                 const std::vector<double> &radii, const LawParameters &law,
+                                 const IntegrationParameters &integration)
+    : cell_(cell), law_(law), integration_(integration)
+  {
+    law_.validate();
+    integration_.validate(dim);
+    if (positions.size() != radii.size())
+      throw InputError("packing: " + std::to_string(positions.size()) + " positions but " +
+                       std::to_string(radii.size()) + " radii");
+    if (positions.empty())
+      throw InputError("packing: no particles");
+    const std::size_t n = positions.size();
+    p_.resize(n);
+    for (std::size_t i = 0; i < n; ++i)
+      {
+        if (!(radii[i] > 0.0) || !std::isfinite(radii[i]))
+          throw InputError("packing: particle " + std::to_string(i) + " has radius " + std::to_string(radii[i]) +
+                           " (allowed > 0)");
+        p_.s[i]      = cell_.to_reduced(positions[i]);
+        p_.radius[i] = radii[i];
+        p_.id[i]     = static_cast<uint32_t>(i);
+      }
+    p_.set_material(integration_.density, integration_.thickness);
+    max_radius_ = *std::max_element(radii.begin(), radii.end());
+    skin_       = integration_.skin_ratio * *std::min_element(radii.begin(), radii.end());
+    rebuild_neighbor_list();
+    check_time_step(integration_.time_step, critical_time_step(), integration_.time_step_safety);
+    reset_energy_balance();
+  }
+
+  template <int dim, class Law>
+  void DemSystem<dim, Law>::set_law_parameters(const LawParameters &law)
+  {
+    law.validate();
+    law_ = law;
+    check_time_step(integration_.time_step, critical_time_step(), integration_.time_step_safety);
+  }
+
+  template <int dim, class Law>
+  void DemSystem<dim, Law>::set_local_damping(double alpha)
+  {
+    require(alpha >= 0.0 && alpha < 1.0, "local damping", alpha, "[0, 1)");
+    integration_.local_damping = alpha;
+  }
+
+  // Central-difference stability: dt < 2/omega_max, reduced by viscous damping to
+  // dt < (2/omega_max)(sqrt(1 + beta^2) - beta) (Belytschko, Liu & Moran, Nonlinear Finite Elements
+  // for Continua and Structures, 2000, eq. 6.3.14). omega_max is estimated for an isotropic contact
+  // network: sum_c n (x) n ~ (Z/dim) I per particle, the fastest mode moving neighbours in antiphase
+  // (a factor 2), the lightest particle and the stiffest contact spring; a tangential spring acts on
+  // translation and rotation, 1/m + r^2/I = (1 + m r^2 / I)/m. So dt_c falls with stiffness, grows with
+  // density, falls with coordination and with damping (lecture week 7, quiz on the critical time step).
+  template <int dim, class Law>
+  double DemSystem<dim, Law>::critical_time_step() const
+  {
+    std::size_t lightest = 0;
+    for (std::size_t i = 1; i < p_.size(); ++i)
+      if (p_.mass[i] < p_.mass[lightest])
+        lightest = i;
+    const double m     = p_.mass[lightest];
+    const double r     = p_.radius[lightest];
+    const double z_est = integration_.coordination_estimate > 0.0 ? integration_.coordination_estimate : 2.0 * dim + 1.0;
+    const double z     = std::max(z_est, 2.0 * static_cast<double>(n_touching_) / p_.size());
+    // overlap for overlap-dependent (Hertz) stiffness: 1% of the radius, or the largest present
+    double overlap = 0.01 * r;
+    if (forces_current_)
+      overlap = std::max(overlap, diagnostics().max_overlap_ratio * 0.5 * r);
+    const double kn       = Law::normal_stiffness(law_, 0.5 * r, overlap);
+    const double rotation = 1.0 + 1.0 / Particles<dim>::inertia_factor();
+    double       k        = kn;
+    if (Law::has_tangential(law_))
+      k = std::max(k, Law::tangential_stiffness(law_, 0.5 * r, overlap) * rotation);
+    const double omega_max = std::sqrt(2.0 * z / dim * k / m);
+    const double beta      = law_.damping_ratio;
+    return 2.0 / omega_max * (std::sqrt(1.0 + beta * beta) - beta);
+  }
+
+  template <int dim, class Law>
+  void DemSystem<dim, Law>::compute_forces()
+  {
+    if (forces_current_) // histories are incremental: one force pass per configuration
+      return;
+    with_features(Law::has_tangential(law_), Law::has_rolling(law_), integration_.track_energy,
+                  integration_.kinetic_stress, [&](auto features) { contact_pass<decltype(features)>(); });
+    forces_current_ = true;
+  }
+
+  template <int dim, class Law>
+  template <class F>
+  void DemSystem<dim, Law>::contact_pass()
+  {
+    const std::size_t n      = p_.size();
+    Vec<dim> *const   force  = p_.force.data();
+    Rot<dim> *const   torque = p_.torque.data();
+    std::fill(p_.force.begin(), p_.force.end(), Vec<dim>::Zero());
+    if constexpr (F::rotation)
+      std::fill(p_.torque.begin(), p_.torque.end(), RotationTraits<dim>::zero());
+    (void)n;
+
+    const auto            offsets = cell_.image_offsets();
+    const Mat<dim>        L       = L_;
+    const Rot<dim>        w_cell  = spin(L_);
+    const Vec<dim> *const x       = p_.x.data();
+    const Vec<dim> *const v       = p_.v.data();
+    const Rot<dim> *const omega   = p_.omega.data();
+    const double *const   radius  = p_.radius.data();
+    const double *const   inv_m   = p_.inv_mass.data();
+    const uint32_t *const ci      = pairs_.i.data();
+    const uint32_t *const cj      = pairs_.j.data();
+    const uint8_t *const  image   = pairs_.image.data();
+    History *const        history = history_.data();
+    const History         zero    = zero_history<History>();
+    const double          dt      = integration_.time_step;
+
+    Mat<dim>           sigma = Mat<dim>::Zero();
+    ContactDissipation dissipation;
+    std::size_t        n_touch = 0, n_slide = 0;
+    const std::size_t  n_pairs = pairs_.size();
+    for (std::size_t c = 0; c < n_pairs; ++c)
+      {
+        const uint32_t i    = ci[c], j = cj[c];
+        const Vec<dim> l    = x[j] - x[i] + offsets[image[c]];
+        const double   d2   = l.squaredNorm();
+        const double   sumr = radius[i] + radius[j];
+        if (d2 >= sumr * sumr)
+          {
+            history[c] = zero; // contact lost: its history goes with it
+            continue;
+          }
+        const double         dist = std::sqrt(d2);
+        ContactGeometry<dim> g;
+        g.n       = l / dist;
+        g.overlap = sumr - dist;
+        // relative velocity: fluctuations plus the affine part L l (DESIGN.md, micro/)
+        g.v_rel   = v[j] - v[i] + L * l;
+        // contact-point arms a_i + a_j = |l|, so that a rigid rotation of the pair gives no relative motion
+        const double a_i = radius[i] - 0.5 * g.overlap, a_j = radius[j] - 0.5 * g.overlap;
+        if constexpr (F::rotation)
+          {
+            g.omega_i = omega[i] + w_cell;
+            g.omega_j = omega[j] + w_cell;
+            g.v_rel += cross(g.omega_j, Vec<dim>(-a_j * g.n)) - cross(g.omega_i, Vec<dim>(a_i * g.n));
+          }
+        else
+          g.omega_i = g.omega_j = w_cell;
+        g.r_eff = radius[i] * radius[j] / sumr;
+        g.m_eff = 1.0 / (inv_m[i] + inv_m[j]);
+
+        const ContactForce<dim> out = Law::template compute<dim, F>(g, law_, history[c], dt, &dissipation);
+        force[j] += out.f;
+        force[i] -= out.f;
+        if constexpr (F::rotation)
+          {
+            const auto arm_torque = cross(g.n, out.f); // torque of f about the contact, per unit arm
+            torque[i] -= a_i * arm_torque;
+            torque[j] -= a_j * arm_torque;
+            if constexpr (F::rolling)
+              {
+                torque[j] += out.couple;
+                torque[i] -= out.couple;
+              }
+          }
+        // Love-Weber stress, tension positive: sigma = -(1/V) sum_c f_c (x) l_c with f_c the force on j
+        // and l_c = x_j - x_i (lecture week 7; paper eq. 11)
+        sigma.noalias() -= out.f * l.transpose();
+        ++n_touch;
+        if (out.sliding)
+          ++n_slide;
+      }
+    stress_contact_ = sigma / cell_.volume();
+    n_touching_     = n_touch;
+    n_sliding_      = n_slide;
+    if constexpr (F::energy)
+      {
+        energy_.friction += dissipation.friction;
+        energy_.dashpot += dissipation.dashpot;
+        energy_.rolling += dissipation.rolling;
+      }
+  }
+
+  template <int dim, class Law>
+  void DemSystem<dim, Law>::advance(const Mat<dim> &H_next)
+  {
+    if (!forces_current_)
+      compute_forces();
+    with_features(Law::has_tangential(law_), Law::has_rolling(law_), integration_.track_energy,
+                  integration_.kinetic_stress, [&](auto features) { integrate<decltype(features)>(H_next); });
+    forces_current_ = false;
+    if (needs_rebuild(cell_.matrix()))
+      rebuild_neighbor_list();
+  }
+
+  template <int dim, class Law>
+  template <class F>
+  void DemSystem<dim, Law>::integrate(const Mat<dim> &H_next)
+  {
+    const double   dt       = integration_.time_step;
+    const Mat<dim> H_now    = cell_.matrix();
+    const Mat<dim> H_mid    = 0.5 * (H_now + H_next);
+    const Mat<dim> H_mid_inv = H_mid.inverse();
+    // velocity gradient of the step: H_{n+1} = H_n + dt L H_{n+1/2} (lecture: a' = (I + eps_dot dt) a)
+    const Mat<dim> L_new    = (H_next - H_now) * H_mid_inv / dt;
+    const double   alpha    = integration_.local_damping;
+    const bool     damped   = alpha > 0.0;
+
+    const std::size_t n = p_.size();
+    double            ke = 0.0, local_dissipation = 0.0, max_d2 = 0.0;
+    Mat<dim>          kinetic  = Mat<dim>::Zero();
+    Vec<dim>          momentum = Vec<dim>::Zero();
+    double            total_mass = 0.0;
+    for (std::size_t i = 0; i < n; ++i)
+      {
+        Vec<dim>       f     = p_.force[i];
+        const Vec<dim> v_old = p_.v[i];
+        if (damped) // Cundall's local non-viscous damping (Cundall, 1987; PFC manual): f -= alpha |f| sgn(v)
+          damp(f, v_old, alpha);
+        const Vec<dim> v_new = v_old + (dt * p_.inv_mass[i]) * f;
+        if constexpr (F::energy)
+          if (damped)
+            local_dissipation -= (f - p_.force[i]).dot(0.5 * (v_old + v_new)) * dt;
+        p_.v[i] = v_new;
+        p_.s[i] += dt * (H_mid_inv * v_new); // s' = H^{-1} v~ (x = H s, x' = L x + v~)
+        p_.x[i] = H_next * p_.s[i];
+        const Vec<dim> d = H_next * (p_.s[i] - s_ref_[i]);
+        max_d2           = std::max(max_d2, d.squaredNorm());
+        ke += 0.5 * p_.mass[i] * v_new.squaredNorm();
+        if constexpr (F::rotation)
+          {
+            Rot<dim>       t     = p_.torque[i];
+            const Rot<dim> w_old = p_.omega[i];
+            if (damped)
+              damp(t, w_old, alpha);
+            const Rot<dim> w_new = w_old + (dt * p_.inv_inertia[i]) * t;
+            if constexpr (F::energy)
+              if (damped)
+                local_dissipation -= dot_rot(t - p_.torque[i], 0.5 * (w_old + w_new)) * dt;
+            p_.omega[i] = w_new;
+            ke += 0.5 / p_.inv_inertia[i] * squared_norm(w_new);
+          }
+        if constexpr (F::kinetic_stress)
+          {
+            kinetic.noalias() += p_.mass[i] * v_new * v_new.transpose();
+            momentum += p_.mass[i] * v_new;
+            total_mass += p_.mass[i];
+          }
+      }
+    // boundary work of the step: V sigma : L dt (tension-positive sigma; sum_c f_c . (L l_c) = -V sigma : L)
+    energy_.boundary_work += cell_.volume() * (stress_contact_.cwiseProduct(L_new)).sum() * dt;
+    cell_.set_matrix(H_next);
+    L_                   = L_new;
+    max_displacement_sq_ = max_d2;
+    kinetic_energy_      = ke;
+    if constexpr (F::energy)
+      energy_.local_damping += local_dissipation;
+    if constexpr (F::kinetic_stress)
+      // dynamic average stress (lecture week 7): -(1/V) sum m (v - <v>) (x) (v - <v>), tension positive
+      stress_kinetic_ = -(kinetic - momentum * momentum.transpose() / total_mass) / cell_.volume();
+    time_ += dt;
+    ++steps_;
+    check_finite_and_bounded();
+  }
+
+  template <int dim, class Law>
+  void DemSystem<dim, Law>::check_finite_and_bounded() const
+  {
+    if (!std::isfinite(kinetic_energy_))
+      {
+        for (std::size_t i = 0; i < p_.size(); ++i)
+          if (!p_.v[i].allFinite() || !p_.x[i].allFinite() || !std::isfinite(squared_norm(p_.omega[i])))
+            {
+              std::ostringstream msg;
+              msg << "step " << steps_ << ": particle " << p_.id[i] << " has a non-finite state (velocity "
+                  << p_.v[i].transpose() << ", position " << p_.x[i].transpose()
+                  << "); the time step is probably too large for the contact stiffness";
+              throw SimulationError(msg.str());
+            }
+        throw SimulationError("step " + std::to_string(steps_) + ": non-finite kinetic energy");
+      }
+    const double supplied = energy_.initial + std::abs(energy_.boundary_work);
+    if (kinetic_energy_ > integration_.runaway_factor * supplied && kinetic_energy_ > 0.0)
+      {
+        std::size_t fastest = 0;
+        for (std::size_t i = 1; i < p_.size(); ++i)
+          if (p_.v[i].squaredNorm() * p_.mass[i] > p_.v[fastest].squaredNorm() * p_.mass[fastest])
+            fastest = i;
+        std::ostringstream msg;
+        msg << "step " << steps_ << ": runaway kinetic energy " << kinetic_energy_ << " J, more than "
+            << integration_.runaway_factor << " times the energy supplied (" << supplied
+            << " J); fastest particle " << p_.id[fastest] << " at speed " << p_.v[fastest].norm()
+            << " m/s. The time step is probably above the stable one";
+        throw SimulationError(msg.str());
+      }
+  }
+
+  // Verlet-list validity: a pair outside the list had |l_ref| >= r_i + r_j + skin; with
+  // l = (I + E) l_ref + H (ds_j - ds_i), E = H H_ref^{-1} - I, its distance stays above r_i + r_j while
+  // 2 max|H ds| + |E| (2 r_max + skin) < skin (|E| the Frobenius norm bounds the spectral norm).
+  template <int dim, class Law>
+  bool DemSystem<dim, Law>::needs_rebuild(const Mat<dim> &H) const
+  {
+    const double strain = (H * H_ref_.inverse() - Mat<dim>::Identity()).norm();
+    return 2.0 * std::sqrt(max_displacement_sq_) + strain * (2.0 * max_radius_ + skin_) >= skin_;
+  }
+
+  template <int dim, class Law>
+  void DemSystem<dim, Law>::rebuild_neighbor_list()
+  {
+    using IVec        = Eigen::Matrix<int, dim, 1>;
+    const std::size_t n = p_.size();
+    // 1. wrap reduced positions into [0,1); contacts keep their identity through the image shift
+    std::vector<IVec> wrap(n);
+    for (std::size_t i = 0; i < n; ++i)
+      for (int k = 0; k < dim; ++k)
+        {
+          double   &s = p_.s[i][k];
+          const int w = static_cast<int>(std::floor(s));
+          s -= w;
+          wrap[i][k] = w;
+          if (s >= 1.0) // round-off of s - floor(s)
+            s -= 1.0, ++wrap[i][k];
+        }
+    // 2. spatial re-sort: memory order follows the linked-cell order
+    const LinkedCells<dim> grid(cell_, 2.0 * max_radius_ + skin_);
+    const std::vector<uint32_t> order = grid.spatial_order(p_.s);
+    std::vector<uint32_t>       new_index(n);
+    for (std::size_t k = 0; k < n; ++k)
+      new_index[order[k]] = static_cast<uint32_t>(k);
+    p_.permute(order);
+
+    // 3. old rows re-keyed to the new indices and images, sorted
+    struct Old
+    {
+      uint32_t i, j;
+      uint8_t  image;
+      uint32_t row;
+    };
+    std::vector<Old> old;
+    old.reserve(pairs_.size());
+    const History zero = zero_history<History>();
+    for (std::size_t c = 0; c < pairs_.size(); ++c)
+      {
+        if (std::memcmp(static_cast<const void *>(&history_[c]), &zero, sizeof(History)) == 0)
+          continue; // nothing to keep
+        const uint32_t i = pairs_.i[c], j = pairs_.j[c];
+        IVec           shift = ImageCode<dim>::decode(pairs_.image[c]) + wrap[j] - wrap[i];
+        uint32_t       a = new_index[i], b = new_index[j];
+        if (a > b)
+          std::swap(a, b), shift = -shift;
+        if (!ImageCode<dim>::in_range(shift))
+          continue;
+        old.push_back({a, b, static_cast<uint8_t>(ImageCode<dim>::encode(shift)), static_cast<uint32_t>(c)});
+      }
+    std::sort(old.begin(), old.end(),
+              [](const Old &x, const Old &y) { return std::tie(x.i, x.j, x.image) < std::tie(y.i, y.j, y.image); });
+
+    // 4. new list and history merge (both sorted by (i, j, image))
+    PairList fresh;
+    grid.build_pairs(cell_, p_.s, p_.radius, skin_, fresh);
+    std::vector<History> merged(fresh.size(), zero);
+    std::size_t          o = 0;
+    for (std::size_t c = 0; c < fresh.size() && o < old.size(); ++c)
+      {
+        const auto key = std::make_tuple(fresh.i[c], fresh.j[c], fresh.image[c]);
+        while (o < old.size() && std::make_tuple(old[o].i, old[o].j, old[o].image) < key)
+          ++o;
+        if (o < old.size() && std::make_tuple(old[o].i, old[o].j, old[o].image) == key)
+          merged[c] = history_[old[o].row];
+      }
+    pairs_   = std::move(fresh);
+    history_ = std::move(merged);
+
+    for (std::size_t i = 0; i < n; ++i)
+      p_.x[i] = cell_.matrix() * p_.s[i];
+    s_ref_               = p_.s;
+    H_ref_               = cell_.matrix();
+    max_displacement_sq_ = 0.0;
+    ++n_rebuilds_;
+  }
+
+  template <int dim, class Law>
+  Diagnostics<dim> DemSystem<dim, Law>::diagnostics() const
+  {
+    Diagnostics<dim> d;
+    d.stress   = stress();
+    d.pressure = -d.stress.trace() / dim;
+    d.fabric   = Mat<dim>::Zero();
+    const auto               offsets = cell_.image_offsets();
+    std::vector<unsigned>    count(p_.size(), 0);
+    double                   sum_fn = 0.0;
+    for (std::size_t c = 0; c < pairs_.size(); ++c)
+      {
+        const uint32_t i = pairs_.i[c], j = pairs_.j[c];
+        const Vec<dim> l = p_.x[j] - p_.x[i] + offsets[pairs_.image[c]];
+        const double   sumr = p_.radius[i] + p_.radius[j];
+        const double   dist = l.norm();
+        if (dist >= sumr)
+          continue;
+        const Vec<dim> n = l / dist;
+        d.fabric.noalias() += n * n.transpose();
+        ++count[i], ++count[j], ++d.n_contacts;
+        const double r_eff = p_.radius[i] * p_.radius[j] / sumr;
+        d.max_overlap_ratio = std::max(d.max_overlap_ratio, (sumr - dist) / r_eff);
+        // contact force magnitude from the force each particle receives is not stored per contact;
+        // the elastic normal force k_n delta is the measure used for the unbalanced-force ratio
+        sum_fn += Law::normal_stiffness(law_, r_eff, sumr - dist) * (sumr - dist) *
+                  (std::is_same_v<Law, HertzMindlin> ? 2.0 / 3.0 : 1.0);
+      }
+    if (d.n_contacts > 0)
+      d.fabric /= static_cast<double>(d.n_contacts);
+    d.n_sliding    = n_sliding_;
+    d.coordination = 2.0 * d.n_contacts / p_.size();
+    std::size_t n0 = 0, n1 = 0;
+    double      solid = 0.0, net = 0.0;
+    for (std::size_t i = 0; i < p_.size(); ++i)
+      {
+        n0 += count[i] == 0;
+        n1 += count[i] == 1;
+        solid += Particles<dim>::volume(p_.radius[i], integration_.thickness);
+        net += p_.force[i].norm();
+      }
+    const double denominator = static_cast<double>(p_.size() - n0 - n1);
+    d.mechanical_coordination = denominator > 0 ? (2.0 * d.n_contacts - n1) / denominator : 0.0;
+    const double volume       = cell_.volume() * (dim == 2 ? integration_.thickness : 1.0);
+    d.packing_fraction        = solid / volume;
+    d.unbalanced_force_ratio =
+      (d.n_contacts > 0 && sum_fn > 0) ? (net / p_.size()) / (sum_fn / d.n_contacts) : 0.0;
+    d.kinetic_energy = kinetic_energy();
+    return d;
+  }
+
+  template <int dim, class Law>
+  double DemSystem<dim, Law>::kinetic_energy() const
+  {
+    double ke = 0.0;
+    for (std::size_t i = 0; i < p_.size(); ++i)
+      ke += 0.5 * p_.mass[i] * p_.v[i].squaredNorm() + 0.5 / p_.inv_inertia[i] * squared_norm(p_.omega[i]);
+    return ke;
+  }
+
+  template <int dim, class Law>
+  double DemSystem<dim, Law>::elastic_energy() const
+  {
+    const auto offsets = cell_.image_offsets();
+    double     e       = 0.0;
+    for (std::size_t c = 0; c < pairs_.size(); ++c)
+      {
+        const uint32_t i = pairs_.i[c], j = pairs_.j[c];
+        const double   sumr = p_.radius[i] + p_.radius[j];
+        const double   dist = (p_.x[j] - p_.x[i] + offsets[pairs_.image[c]]).norm();
+        if (dist < sumr)
+          e += Law::elastic_energy(law_, history_[c], sumr - dist, p_.radius[i] * p_.radius[j] / sumr);
+      }
+    return e;
+  }
+
+  template <int dim, class Law>
+  EnergyBalance DemSystem<dim, Law>::energy_balance() const
+  {
+    EnergyBalance e = energy_;
+    e.elastic       = elastic_energy();
+    e.kinetic       = kinetic_energy();
+    return e;
+  }
+
+  template <int dim, class Law>
+  void DemSystem<dim, Law>::reset_energy_balance()
+  {
+    energy_         = EnergyBalance{};
+    energy_.initial = elastic_energy() + kinetic_energy();
+    kinetic_energy_ = kinetic_energy();
+  }
+
+  template <int dim, class Law>
+  void DemSystem<dim, Law>::zero_velocities()
+  {
+    energy_.removed += kinetic_energy();
+    std::fill(p_.v.begin(), p_.v.end(), Vec<dim>::Zero());
+    std::fill(p_.omega.begin(), p_.omega.end(), RotationTraits<dim>::zero());
+    kinetic_energy_ = 0.0;
+  }
+
+  template class DemSystem<2, LinearSpringDashpot>;
+  template class DemSystem<3, LinearSpringDashpot>;
+  template class DemSystem<2, HertzMindlin>;
+  template class DemSystem<3, HertzMindlin>;
+} // namespace fe2dem::micro

@@ -1,0 +1,194 @@
+#include <fe2dem/micro/packing.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <numeric>
+#include <sstream>
+
+namespace fe2dem::micro
+{
+  template <int dim>
+  Packing<dim> lattice_gas(std::size_t n, double r_min, double r_max, double packing_fraction, uint64_t seed,
+                           double thickness)
+  {
+    require(n > 0, "number of particles", static_cast<double>(n), "> 0");
+    require(r_min > 0.0, "minimum radius", r_min, "> 0");
+    require(r_max >= r_min, "maximum radius", r_max, ">= the minimum radius");
+    require(packing_fraction > 0.0 && packing_fraction < 1.0, "gas packing fraction", packing_fraction, "(0,1)");
+    Random       rng(seed);
+    Packing<dim> p;
+    p.radius.resize(n);
+    double solid = 0.0;
+    for (auto &r : p.radius)
+      {
+        r = rng.uniform(r_min, r_max);
+        solid += Particles<dim>::volume(r, thickness);
+      }
+    const double volume = solid / packing_fraction / (dim == 2 ? thickness : 1.0);
+    const double edge   = std::pow(volume, 1.0 / dim);
+    int          side   = static_cast<int>(std::ceil(std::pow(static_cast<double>(n), 1.0 / dim) - 1e-9));
+    std::size_t  sites  = 1;
+    for (int k = 0; k < dim; ++k)
+      sites *= side;
+    const double spacing = edge / side;
+    const double jitter  = 0.5 * (spacing - 2.0 * r_max) * 0.98;
+    if (!(jitter > 0.0))
+      throw InputError("gas packing fraction " + std::to_string(packing_fraction) +
+                       " is too high for a lattice start with these radii; use a lower value");
+    // n distinct sites: a random subset (partial Fisher-Yates) when the lattice has more sites than particles
+    std::vector<std::size_t> site(sites);
+    std::iota(site.begin(), site.end(), 0);
+    if (sites > n)
+      for (std::size_t k = 0; k < n; ++k)
+        std::swap(site[k], site[k + rng.next() % (sites - k)]);
+    std::sort(site.begin(), site.begin() + n);
+    p.x.resize(n);
+    for (std::size_t k = 0; k < n; ++k)
+      {
+        std::size_t rest = site[k];
+        for (int d = dim - 1; d >= 0; --d) // x slowest, as gen_init.py
+          {
+            p.x[k][d] = ((rest % side) + 0.5) * spacing + rng.uniform(-jitter, jitter);
+            rest /= side;
+          }
+      }
+    p.cell = PeriodicCell<dim>(edge * Mat<dim>::Identity());
+    return p;
+  }
+
+  template <int dim>
+  Packing<dim> tile(const Packing<dim> &packing, int k)
+  {
+    require(k >= 1, "tiling factor", k, ">= 1");
+    Packing<dim>   out;
+    const Mat<dim> H = packing.cell.matrix();
+    int            copies = 1;
+    for (int d = 0; d < dim; ++d)
+      copies *= k;
+    for (int c = 0; c < copies; ++c)
+      {
+        Vec<dim> shift;
+        int      rest = c;
+        for (int d = 0; d < dim; ++d)
+          shift[d] = rest % k, rest /= k;
+        const Vec<dim> offset = H * shift;
+        for (std::size_t i = 0; i < packing.x.size(); ++i)
+          {
+            out.x.push_back(packing.x[i] + offset);
+            out.radius.push_back(packing.radius[i]);
+          }
+      }
+    out.cell = PeriodicCell<dim>(static_cast<double>(k) * H);
+    return out;
+  }
+
+  Packing<3> read_peer_gas(const std::string &file)
+  {
+    std::ifstream in(file);
+    if (!in)
+      throw InputError("cannot open the gas file '" + file + "'");
+    Packing<3>  p;
+    std::string line;
+    double      edge = 0.0;
+    if (!std::getline(in, line) || !(std::istringstream(line) >> edge) || !(edge > 0.0))
+      throw InputError(file + ":1: expected the cube edge length (> 0)");
+    for (unsigned number = 2; std::getline(in, line); ++number)
+      {
+        if (line.find_first_not_of(" \t\r") == std::string::npos)
+          continue;
+        std::istringstream s(line);
+        Vec<3>             x;
+        double             r;
+        if (!(s >> x[0] >> x[1] >> x[2] >> r) || !(r > 0.0))
+          throw InputError(file + ":" + std::to_string(number) + ": expected 'x y z r' with r > 0");
+        p.x.push_back(x);
+        p.radius.push_back(r);
+      }
+    p.cell = PeriodicCell<3>(edge * Mat<3>::Identity());
+    return p;
+  }
+
+  namespace
+  {
+    /// Voigt bulk modulus of a contact network of linear springs k at coordination Z:
+    /// K = Z phi k / (6 pi R) in 3D, Z phi k / (2 pi t) in 2D (affine contact displacements).
+    template <int dim>
+    double voigt_bulk_modulus(double z, double phi, double k, double r, double thickness)
+    {
+      return dim == 3 ? z * phi * k / (6.0 * M_PI * r) : z * phi * k / (2.0 * M_PI * thickness);
+    }
+  } // namespace
+
+  template <int dim, class Law>
+  CompactionReport compress_isotropic(DemSystem<dim, Law> &system, const CompactionParameters &prm)
+  {
+    require(prm.target_pressure > 0.0, "target pressure", prm.target_pressure, "> 0 Pa");
+    const auto  &particles = system.particles();
+    const double r_mean =
+      std::accumulate(particles.radius.begin(), particles.radius.end(), 0.0) / particles.size();
+    const double k = Law::normal_stiffness(system.law_parameters(), 0.5 * r_mean, 0.01 * r_mean);
+    const double modulus =
+      voigt_bulk_modulus<dim>(2.0 * dim, 0.6, k, r_mean, system.integration_parameters().thickness);
+    const double dt  = system.time_step();
+    const double tau = prm.response_steps * dt;
+
+    CompactionReport report;
+    for (; report.steps < prm.max_steps; ++report.steps)
+      {
+        system.compute_forces();
+        const double p = -system.stress().trace() / dim;
+        double       rate = (p - prm.target_pressure) / (modulus * tau);
+        rate = std::clamp(rate, -prm.max_strain_per_step / dt, prm.max_strain_per_step / dt);
+        const Mat<dim> H = system.cell().matrix();
+        system.advance(H + rate * dt * H);
+        if (report.steps % prm.check_every == 0)
+          {
+            const auto d = system.diagnostics();
+            if (std::abs(d.pressure - prm.target_pressure) < prm.pressure_tolerance * prm.target_pressure &&
+                d.unbalanced_force_ratio < prm.unbalanced_tolerance && d.n_contacts > 0)
+              {
+                report.converged = true;
+                ++report.steps;
+                break;
+              }
+          }
+      }
+    system.compute_forces();
+    const auto d            = system.diagnostics();
+    report.pressure         = d.pressure;
+    report.packing_fraction = d.packing_fraction;
+    report.coordination     = d.coordination;
+    report.unbalanced       = d.unbalanced_force_ratio;
+    return report;
+  }
+
+  template <int dim, class Law>
+  unsigned long relax(DemSystem<dim, Law> &system, double tolerance, unsigned long max_steps, unsigned check_every)
+  {
+    const Mat<dim> H = system.cell().matrix();
+    for (unsigned long step = 0; step < max_steps; ++step)
+      {
+        system.step(H);
+        if (step % check_every == 0)
+          {
+            if (system.diagnostics().unbalanced_force_ratio < tolerance)
+              return step + 1;
+          }
+      }
+    return max_steps;
+  }
+
+  template Packing<2> lattice_gas<2>(std::size_t, double, double, double, uint64_t, double);
+  template Packing<3> lattice_gas<3>(std::size_t, double, double, double, uint64_t, double);
+  template Packing<2> tile<2>(const Packing<2> &, int);
+  template Packing<3> tile<3>(const Packing<3> &, int);
+#define FE2DEM_INSTANTIATE(dim, Law)                                                                               \
+  template CompactionReport compress_isotropic<dim, Law>(DemSystem<dim, Law> &, const CompactionParameters &);      \
+  template unsigned long    relax<dim, Law>(DemSystem<dim, Law> &, double, unsigned long, unsigned);
+  FE2DEM_INSTANTIATE(2, LinearSpringDashpot)
+  FE2DEM_INSTANTIATE(3, LinearSpringDashpot)
+  FE2DEM_INSTANTIATE(2, HertzMindlin)
+  FE2DEM_INSTANTIATE(3, HertzMindlin)
+#undef FE2DEM_INSTANTIATE
+} // namespace fe2dem::micro

@@ -1,0 +1,153 @@
+// Validation and ParameterHandler declare/parse of the micro/ parameter aggregates. This is the only
+// micro/ translation unit that includes a deal.II header (base only, no FE).
+#include <fe2dem/micro/contact_laws.h>
+#include <fe2dem/micro/dem_system.h>
+
+#include <deal.II/base/parameter_handler.h>
+
+namespace fe2dem::micro
+{
+  using dealii::ParameterHandler;
+  using dealii::Patterns::Bool;
+  using dealii::Patterns::Double;
+
+  std::string contact_law_names()
+  {
+    std::string names;
+    std::apply([&](auto... law) { ((names += (names.empty() ? "" : "|") + std::string(decltype(law)::name)), ...); },
+               ContactLaws{});
+    return names;
+  }
+
+  namespace
+  {
+    void validate_rolling(const RollingResistance &r)
+    {
+      require(r.mu_r >= 0.0, "rolling friction", r.mu_r, ">= 0");
+      require(r.stiffness >= 0.0, "rolling stiffness", r.stiffness, ">= 0 (0: Ai et al. 2011 estimate)");
+    }
+    void declare_rolling(ParameterHandler &prm)
+    {
+      prm.declare_entry("rolling friction", "0", Double(0), "Rolling-resistance coefficient mu_r (0: off)");
+      prm.declare_entry("rolling stiffness", "0", Double(0),
+                        "Rolling stiffness k_r in N m/rad (0: 2.25 k_n mu_r^2 R*^2, Ai et al. 2011)");
+    }
+    void parse_rolling(ParameterHandler &prm, RollingResistance &r)
+    {
+      r.mu_r      = prm.get_double("rolling friction");
+      r.stiffness = prm.get_double("rolling stiffness");
+    }
+  } // namespace
+
+  void LinearSpringDashpot::Parameters::validate() const
+  {
+    require(kn > 0.0, "normal stiffness", kn, "> 0 N/m");
+    require(kt >= 0.0, "tangential stiffness", kt, ">= 0 N/m");
+    require(damping_ratio >= 0.0 && damping_ratio < 1.0, "normal damping ratio", damping_ratio, "[0, 1)");
+    require(friction >= 0.0, "friction", friction, ">= 0");
+    validate_rolling(rolling);
+  }
+
+  void LinearSpringDashpot::Parameters::declare(ParameterHandler &prm)
+  {
+    prm.enter_subsection("Linear");
+    prm.declare_entry("normal stiffness", "1e5", Double(), "k_n in N/m (> 0)");
+    prm.declare_entry("tangential stiffness", "5e4", Double(), "k_t in N/m (>= 0)");
+    prm.declare_entry("normal damping ratio", "0", Double(), "beta in [0,1): c_n = 2 beta sqrt(m* k_n)");
+    prm.declare_entry("friction", "0.5", Double(), "Coulomb friction coefficient mu (>= 0)");
+    declare_rolling(prm);
+    prm.leave_subsection();
+  }
+
+  void LinearSpringDashpot::Parameters::parse(ParameterHandler &prm)
+  {
+    prm.enter_subsection("Linear");
+    kn            = prm.get_double("normal stiffness");
+    kt            = prm.get_double("tangential stiffness");
+    damping_ratio = prm.get_double("normal damping ratio");
+    friction      = prm.get_double("friction");
+    parse_rolling(prm, rolling);
+    prm.leave_subsection();
+    validate();
+  }
+
+  void HertzMindlin::Parameters::validate() const
+  {
+    require(youngs_modulus > 0.0, "Young's modulus", youngs_modulus, "> 0 Pa");
+    require(poisson_ratio > -1.0 && poisson_ratio < 0.5, "Poisson's ratio", poisson_ratio, "(-1, 0.5)");
+    require(damping_ratio >= 0.0 && damping_ratio < 1.0, "normal damping ratio", damping_ratio, "[0, 1)");
+    require(friction >= 0.0, "friction", friction, ">= 0");
+    validate_rolling(rolling);
+  }
+
+  void HertzMindlin::Parameters::declare(ParameterHandler &prm)
+  {
+    prm.enter_subsection("Hertz Mindlin");
+    prm.declare_entry("Young's modulus", "7e10", Double(), "E of the particle material, Pa (> 0)");
+    prm.declare_entry("Poisson's ratio", "0.25", Double(), "nu in (-1, 0.5)");
+    prm.declare_entry("normal damping ratio", "0", Double(), "beta in [0,1): c_n = 2 beta sqrt(m* k_n(delta))");
+    prm.declare_entry("friction", "0.5", Double(), "Coulomb friction coefficient mu (>= 0)");
+    declare_rolling(prm);
+    prm.leave_subsection();
+  }
+
+  void HertzMindlin::Parameters::parse(ParameterHandler &prm)
+  {
+    prm.enter_subsection("Hertz Mindlin");
+    youngs_modulus = prm.get_double("Young's modulus");
+    poisson_ratio  = prm.get_double("Poisson's ratio");
+    damping_ratio  = prm.get_double("normal damping ratio");
+    friction       = prm.get_double("friction");
+    parse_rolling(prm, rolling);
+    prm.leave_subsection();
+    validate();
+  }
+
+  void IntegrationParameters::validate(int dim) const
+  {
+    require(time_step > 0.0, "time step", time_step, "> 0 s");
+    require(density > 0.0, "density", density, "> 0 kg/m^3");
+    require(dim == 3 || thickness > 0.0, "thickness", thickness, "> 0 m");
+    require(local_damping >= 0.0 && local_damping < 1.0, "local damping", local_damping, "[0, 1)");
+    require(skin_ratio > 0.0 && skin_ratio <= 2.0, "verlet skin", skin_ratio, "(0, 2] times the smallest radius");
+    require(time_step_safety > 0.0 && time_step_safety <= 1.0, "time step safety factor", time_step_safety, "(0, 1]");
+    require(coordination_estimate >= 0.0, "coordination for time step", coordination_estimate, ">= 0");
+    require(runaway_factor > 1.0, "runaway kinetic energy factor", runaway_factor, "> 1");
+  }
+
+  void IntegrationParameters::declare(ParameterHandler &prm)
+  {
+    prm.enter_subsection("Integration");
+    prm.declare_entry("time step", "1e-6", Double(), "DEM time step, s; refused above the safety factor times "
+                                                    "the critical time step estimate");
+    prm.declare_entry("density", "2650", Double(), "Particle density, kg/m^3");
+    prm.declare_entry("thickness", "1", Double(), "2D only: disk thickness, m (mass pi rho r^2 t; stress per "
+                                                  "unit length divided by t)");
+    prm.declare_entry("local damping", "0", Double(), "Cundall's local non-viscous damping coefficient, [0,1)");
+    prm.declare_entry("verlet skin", "0.2", Double(), "Verlet skin divided by the smallest radius, (0,2]");
+    prm.declare_entry("time step safety factor", "0.9", Double(), "(0,1]");
+    prm.declare_entry("coordination for time step", "0", Double(),
+                      "Coordination number assumed by the critical time step before contacts exist (0: 2 dim + 1)");
+    prm.declare_entry("kinetic stress", "false", Bool(), "Add the kinetic term of velocity fluctuations to the stress");
+    prm.declare_entry("energy tracking", "false", Bool(), "Keep the energy balance (costs a little per contact)");
+    prm.declare_entry("runaway kinetic energy factor", "100", Double(),
+                      "Kinetic energy above this factor times the energy supplied stops the run");
+    prm.leave_subsection();
+  }
+
+  void IntegrationParameters::parse(ParameterHandler &prm)
+  {
+    prm.enter_subsection("Integration");
+    time_step             = prm.get_double("time step");
+    density               = prm.get_double("density");
+    thickness             = prm.get_double("thickness");
+    local_damping         = prm.get_double("local damping");
+    skin_ratio            = prm.get_double("verlet skin");
+    time_step_safety      = prm.get_double("time step safety factor");
+    coordination_estimate = prm.get_double("coordination for time step");
+    kinetic_stress        = prm.get_bool("kinetic stress");
+    track_energy          = prm.get_bool("energy tracking");
+    runaway_factor        = prm.get_double("runaway kinetic energy factor");
+    prm.leave_subsection();
+  }
+} // namespace fe2dem::micro
