@@ -144,11 +144,11 @@ namespace
                   "\"compaction_steps\": %lu, \"compaction_converged\": %s, \"packing_fraction_compacted\": %.4f, "
                   "\"coordination_compacted\": %.3f, \"pressure_compacted\": %.1f, \"shear_strain\": %.4f, "
                   "\"sigma_xy\": %.2f, \"pressure\": %.1f, \"coordination\": %.3f, \"n_rebuilds\": %lu, "
-                  "\"preparation_seconds\": %.2f}\n",
+                  "\"preparation_seconds\": %.2f, \"n_pairs\": %zu}\n",
                   dim, shear.n_particles(), o.steps, contacts, wall, n * o.steps / wall, contacts * o.steps / wall,
                   1e9 * wall / (contacts * o.steps), rep.steps, rep.converged ? "true" : "false",
                   rep.packing_fraction, rep.coordination, rep.pressure, gamma_dot * dt * o.steps,
-                  d.stress(0, 1), d.pressure, d.coordination, shear.n_rebuilds(), prep_seconds);
+                  d.stress(0, 1), d.pressure, d.coordination, shear.n_rebuilds(), prep_seconds, shear.pairs().size());
     else
       {
         std::printf("compaction: %lu steps (%s), phi = %.4f, Z = %.3f, p = %.1f Pa\n", rep.steps,

@@ -8,7 +8,8 @@ endif()
 option(FE2DEM_NATIVE "Tune for the build machine (-march=native)" ON)
 
 add_library(fe2dem_flags INTERFACE)
-target_compile_options(fe2dem_flags INTERFACE -Wall -Wextra -Wpedantic -Wno-unused-parameter
+# -Wno-maybe-uninitialized: GCC 12 false positives inside Eigen's AVX-512 intrinsics with -march=native
+target_compile_options(fe2dem_flags INTERFACE -Wall -Wextra -Wpedantic -Wno-unused-parameter -Wno-maybe-uninitialized
                        $<$<CONFIG:Release>:-O3>)
 if(FE2DEM_NATIVE)
   include(CheckCXXCompilerFlag)

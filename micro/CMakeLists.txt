@@ -1,10 +1,13 @@
-# micro/: the periodic DEM RVE engine. No FE, no MPI; deal.II base only in parameters.cc.
+# micro/: the periodic DEM RVE engine. No FE, no MPI, no deal.II: a DEM-only study links none of them.
 add_library(fe2dem_micro
   src/periodic_cell.cc
   src/neighbor_list.cc
   src/dem_system.cc
   src/packing.cc
-  src/parameters.cc)
+  src/contact_laws.cc)
 target_include_directories(fe2dem_micro PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(fe2dem_micro PUBLIC Eigen3::Eigen fe2dem_flags PRIVATE fe2dem_dealii)
-set_source_files_properties(src/parameters.cc PROPERTIES COMPILE_OPTIONS "-Wno-pedantic")
+target_link_libraries(fe2dem_micro PUBLIC Eigen3::Eigen fe2dem_flags)
+
+# ParameterHandler declare/parse of the micro/ parameter aggregates (deal.II base only, no FE header).
+add_library(fe2dem_micro_prm src/parameters.cc)
+target_link_libraries(fe2dem_micro_prm PUBLIC fe2dem_micro fe2dem_dealii)

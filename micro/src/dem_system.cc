@@ -1,6 +1,7 @@
 #include <fe2dem/micro/dem_system.h>
 
 #include <Eigen/LU>
+#include <unsupported/Eigen/MatrixFunctions>
 
 #include <algorithm>
 #include <cmath>
@@ -113,6 +114,24 @@ namespace fe2dem::micro
     rebuild_neighbor_list();
     check_time_step(integration_.time_step, critical_time_step(), integration_.time_step_safety);
     reset_energy_balance();
+  }
+
+  template <int dim>
+  Mat<dim> constant_velocity_gradient_path(const Mat<dim> &L, double t, const Mat<dim> &H0)
+  {
+    const Mat<dim> Lt = L * t;
+    return Lt.exp() * H0; // dH/dt = L H  =>  H(t) = exp(L t) H0
+  }
+  template Mat<2> constant_velocity_gradient_path<2>(const Mat<2> &, double, const Mat<2> &);
+  template Mat<3> constant_velocity_gradient_path<3>(const Mat<3> &, double, const Mat<3> &);
+
+  template <int dim, class Law>
+  std::size_t DemSystem<dim, Law>::index_of(uint32_t id) const
+  {
+    for (std::size_t i = 0; i < p_.size(); ++i)
+      if (p_.id[i] == id)
+        return i;
+    throw std::out_of_range("no particle with id " + std::to_string(id));
   }
 
   template <int dim, class Law>
@@ -268,6 +287,13 @@ namespace fe2dem::micro
   template <int dim, class Law>
   void DemSystem<dim, Law>::advance(const Mat<dim> &H_next)
   {
+    if (!energy_started_) // velocities may have been set since construction or reset
+      {
+        const double e = elastic_energy() + kinetic_energy();
+        energy_         = EnergyBalance{};
+        energy_.initial = e;
+        energy_started_ = true;
+      }
     if (!forces_current_)
       compute_forces();
     with_features(Law::has_tangential(law_), Law::has_rolling(law_), integration_.track_energy,
@@ -544,6 +570,8 @@ namespace fe2dem::micro
   EnergyBalance DemSystem<dim, Law>::energy_balance() const
   {
     EnergyBalance e = energy_;
+    if (!energy_started_)
+      e = EnergyBalance{}, e.initial = elastic_energy() + kinetic_energy();
     e.elastic       = elastic_energy();
     e.kinetic       = kinetic_energy();
     return e;
@@ -553,8 +581,7 @@ namespace fe2dem::micro
   void DemSystem<dim, Law>::reset_energy_balance()
   {
     energy_         = EnergyBalance{};
-    energy_.initial = elastic_energy() + kinetic_energy();
-    kinetic_energy_ = kinetic_energy();
+    energy_started_ = false; // captured at the next advance()
   }
 
   template <int dim, class Law>

@@ -69,16 +69,27 @@ namespace fe2dem::micro
     inline void rotate_with_contact(Vec<3> &h, const Vec<3> &n, const Vec<3> &omega_i, const Vec<3> &omega_j,
                                     double dt)
     {
-      const double old_sq = h.squaredNorm();
-      if (old_sq == 0.0)
-        return;
-      h -= h.dot(n) * n;
-      const double new_sq = h.squaredNorm();
-      if (new_sq > 0.0)
-        h *= std::sqrt(old_sq / new_sq);
-      const double twist = 0.5 * (omega_i + omega_j).dot(n) * dt;
-      if (twist != 0.0)
-        h = std::cos(twist) * h + std::sin(twist) * n.cross(h);
+      const double hn = h.dot(n);
+      const double in_plane_sq = h.squaredNorm() - hn * hn;
+      if (!(in_plane_sq > 0.0))
+        {
+          h.setZero();
+          return;
+        }
+      // rescale to the old magnitude: sqrt(1 + x) with x = hn^2 / |h_plane|^2, a series for the tiny
+      // x of one step (error below 1e-18), exact otherwise
+      const double x     = hn * hn / in_plane_sq;
+      const double scale = x < 1e-6 ? 1.0 + x * (0.5 - 0.125 * x) : std::sqrt(1.0 + x);
+      h                  = scale * (h - hn * n);
+      // twist about n by theta = mean spin . n dt: h cos(theta) + (n x h) sin(theta), series for small theta
+      const double theta = 0.5 * (omega_i + omega_j).dot(n) * dt;
+      const double t2    = theta * theta;
+      double       c, s;
+      if (t2 < 1e-6)
+        c = 1.0 - 0.5 * t2 * (1.0 - t2 / 12.0), s = theta * (1.0 - t2 / 6.0 * (1.0 - t2 / 20.0));
+      else
+        c = std::cos(theta), s = std::sin(theta);
+      h = c * h + s * n.cross(h);
     }
 
     /// Rolling: relative rotation rate of j with respect to i, normal to the contact axis in 3D.

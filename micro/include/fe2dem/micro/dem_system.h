@@ -95,6 +95,8 @@ namespace fe2dem::micro
     const PairList            &pairs() const { return pairs_; }
     const std::vector<History> &histories() const { return history_; }
     std::size_t                n_particles() const { return p_.size(); }
+    /// Current index of the particle created as number id (indices change with spatial re-sorting).
+    std::size_t                index_of(uint32_t id) const;
     double                     time() const { return time_; }
     unsigned long              step_count() const { return steps_; }
     double                     time_step() const { return integration_.time_step; }
@@ -115,7 +117,8 @@ namespace fe2dem::micro
     double           kinetic_energy() const;
     double           elastic_energy() const;
     EnergyBalance    energy_balance() const;
-    /// Restarts the energy bookkeeping from the current state (initial = elastic + kinetic now).
+    /// Restarts the energy bookkeeping: initial = elastic + kinetic energy at the next advance(), so that
+    /// velocities set in between count as initial energy.
     void             reset_energy_balance();
 
     /// Critical time step estimate for the current contacts (see dem_system.cc for the formula).
@@ -155,7 +158,12 @@ namespace fe2dem::micro
     EnergyBalance energy_;
     double        kinetic_energy_ = 0; ///< of the last step (half-step velocities)
     bool          forces_current_ = false;
+    bool          energy_started_ = false;
   };
+
+  /// H(t) = exp(L t) H0: the cell path of a constant velocity gradient, evaluated, never accumulated.
+  template <int dim>
+  Mat<dim> constant_velocity_gradient_path(const Mat<dim> &L, double t, const Mat<dim> &H0);
 
   /// Verifies the time step against the estimate and throws InputError naming "time step" otherwise.
   void check_time_step(double time_step, double critical, double safety);
