@@ -273,7 +273,7 @@ namespace fe2dem::micro
         if (out.sliding)
           ++n_slide;
       }
-    stress_contact_ = sigma / cell_.volume();
+    stress_contact_ = sigma / rve_volume();
     n_touching_     = n_touch;
     n_sliding_      = n_slide;
     if constexpr (F::energy)
@@ -358,7 +358,7 @@ namespace fe2dem::micro
           }
       }
     // boundary work of the step: V sigma : L dt (tension-positive sigma; sum_c f_c . (L l_c) = -V sigma : L)
-    energy_.boundary_work += cell_.volume() * (stress_contact_.cwiseProduct(L_new)).sum() * dt;
+    energy_.boundary_work += rve_volume() * (stress_contact_.cwiseProduct(L_new)).sum() * dt;
     cell_.set_matrix(H_next);
     L_                   = L_new;
     max_displacement_sq_ = max_d2;
@@ -367,7 +367,7 @@ namespace fe2dem::micro
       energy_.local_damping += local_dissipation;
     if constexpr (F::kinetic_stress)
       // dynamic average stress (lecture week 7): -(1/V) sum m (v - <v>) (x) (v - <v>), tension positive
-      stress_kinetic_ = -(kinetic - momentum * momentum.transpose() / total_mass) / cell_.volume();
+      stress_kinetic_ = -(kinetic - momentum * momentum.transpose() / total_mass) / rve_volume();
     time_ += dt;
     ++steps_;
     check_finite_and_bounded();
@@ -446,6 +446,7 @@ namespace fe2dem::micro
       uint32_t i, j;
       uint8_t  image;
       uint32_t row;
+      bool     reversed;
     };
     std::vector<Old> old;
     old.reserve(pairs_.size());
@@ -457,11 +458,12 @@ namespace fe2dem::micro
         const uint32_t i = pairs_.i[c], j = pairs_.j[c];
         IVec           shift = ImageCode<dim>::decode(pairs_.image[c]) + wrap[j] - wrap[i];
         uint32_t       a = new_index[i], b = new_index[j];
-        if (a > b)
+        const bool     reversed = a > b;
+        if (reversed)
           std::swap(a, b), shift = -shift;
         if (!ImageCode<dim>::in_range(shift))
           continue;
-        old.push_back({a, b, static_cast<uint8_t>(ImageCode<dim>::encode(shift)), static_cast<uint32_t>(c)});
+        old.push_back({a, b, static_cast<uint8_t>(ImageCode<dim>::encode(shift)), static_cast<uint32_t>(c), reversed});
       }
     std::sort(old.begin(), old.end(),
               [](const Old &x, const Old &y) { return std::tie(x.i, x.j, x.image) < std::tie(y.i, y.j, y.image); });
@@ -477,7 +479,11 @@ namespace fe2dem::micro
         while (o < old.size() && std::make_tuple(old[o].i, old[o].j, old[o].image) < key)
           ++o;
         if (o < old.size() && std::make_tuple(old[o].i, old[o].j, old[o].image) == key)
-          merged[c] = history_[old[o].row];
+          {
+            merged[c] = history_[old[o].row];
+            if (old[o].reversed)
+              Law::reverse(merged[c]);
+          }
       }
     pairs_   = std::move(fresh);
     history_ = std::move(merged);
@@ -533,7 +539,7 @@ namespace fe2dem::micro
       }
     const double denominator = static_cast<double>(p_.size() - n0 - n1);
     d.mechanical_coordination = denominator > 0 ? (2.0 * d.n_contacts - n1) / denominator : 0.0;
-    const double volume       = cell_.volume() * (dim == 2 ? integration_.thickness : 1.0);
+    const double volume       = rve_volume();
     d.packing_fraction        = solid / volume;
     d.unbalanced_force_ratio =
       (d.n_contacts > 0 && sum_fn > 0) ? (net / p_.size()) / (sum_fn / d.n_contacts) : 0.0;

@@ -100,6 +100,11 @@ namespace fe2dem::micro
       return w - w.dot(n) * n;
     }
 
+    /// The same tangential force seen from the other particle: the force on i is -f_t; in 2D the
+    /// scalar along t = perp(n) keeps its value because t flips with n.
+    inline void reverse(double &) {}
+    inline void reverse(Vec<3> &ft) { ft = -ft; }
+
     inline double magnitude(double a) { return std::abs(a); }
     inline double magnitude(const Vec<3> &a) { return a.norm(); }
   } // namespace tangent

@@ -43,6 +43,14 @@ namespace fe2dem::micro
       Rot<dim>     moment; ///< rolling-resistance couple on j
     };
 
+    /// The history seen with i and j exchanged (a contact row may flip on re-sorting).
+    template <int dim>
+    static void reverse(History<dim> &h)
+    {
+      tangent::reverse(h.ft);
+      h.moment = -h.moment;
+    }
+
     static bool   has_tangential(const Parameters &p) { return p.friction > 0.0 && p.kt > 0.0; }
     static bool   has_rolling(const Parameters &p) { return p.rolling.mu_r > 0.0; }
     /// Largest contact stiffness (normal or tangential) near the given overlap, for the time step.
@@ -132,6 +140,14 @@ namespace fe2dem::micro
       Tangent<dim> ft;
       Rot<dim>     moment;
     };
+
+    /// The history seen with i and j exchanged (a contact row may flip on re-sorting).
+    template <int dim>
+    static void reverse(History<dim> &h)
+    {
+      tangent::reverse(h.ft);
+      h.moment = -h.moment;
+    }
 
     static bool   has_tangential(const Parameters &p) { return p.friction > 0.0; }
     static bool   has_rolling(const Parameters &p) { return p.rolling.mu_r > 0.0; }

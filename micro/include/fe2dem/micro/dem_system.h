@@ -121,6 +121,10 @@ namespace fe2dem::micro
     /// velocities set in between count as initial energy.
     void             reset_energy_balance();
 
+    /// Volume of the RVE: the cell volume in 3D, the cell area times the disk thickness in 2D (stress
+    /// is force per unit length divided by the thickness).
+    double rve_volume() const { return cell_.volume() * (dim == 2 ? integration_.thickness : 1.0); }
+
     /// Critical time step estimate for the current contacts (see dem_system.cc for the formula).
     double critical_time_step() const;
 

@@ -1,0 +1,399 @@
+// The engine as a whole: stresses of hand-computable arrangements, kinematics of the cell,
+// conservation laws, contact histories through list rebuilds, energy balance, error reports.
+#include "test_helpers.h"
+
+#include <gtest/gtest.h>
+
+#include <unsupported/Eigen/MatrixFunctions>
+
+#include <map>
+
+using namespace fe2dem::micro;
+using namespace fe2dem::micro::testing;
+
+namespace
+{
+  LinearSpringDashpot::Parameters frictionless(double kn = 1e5)
+  {
+    LinearSpringDashpot::Parameters law;
+    law.kn = kn, law.kt = 0.5 * kn, law.friction = 0.0, law.damping_ratio = 0.0;
+    return law;
+  }
+
+  /// 2^dim particles of radius r on a simple cubic (square) lattice of spacing a in a cell of edge 2a.
+  template <int dim>
+  Packing<dim> lattice(double r, double a)
+  {
+    Packing<dim> p;
+    p.cell = PeriodicCell<dim>(2.0 * a * Mat<dim>::Identity());
+    for (int c = 0; c < (1 << dim); ++c)
+      {
+        Vec<dim> x;
+        for (int k = 0; k < dim; ++k)
+          x[k] = (((c >> k) & 1) + 0.5) * a;
+        p.x.push_back(x);
+        p.radius.push_back(r);
+      }
+    return p;
+  }
+} // namespace
+
+TEST(Stress, SquareLatticeOfDisksByHand)
+{
+  // 4 disks, spacing a = 2r - delta, each with 4 contacts: Nc = 8, 4 along x with f = k_n delta and
+  // l = a e_x. sigma_xx = -(1/V) sum f_x l_x = -4 k_n delta a / (4 a^2 t) = -k_n delta / (a t).
+  const double r = 1e-3, delta = 1e-5, a = 2 * r - delta, t = 2e-3;
+  Packing<2>   p = lattice<2>(r, a);
+  DemSystem<2, LinearSpringDashpot> s(p.cell, p.x, p.radius, frictionless(), integration(1e-6, t));
+  s.compute_forces();
+  EXPECT_EQ(s.n_touching(), 8u);
+  const double expected = -1e5 * delta / (a * t);
+  EXPECT_NEAR(s.stress()(0, 0), expected, 1e-12 * std::abs(expected));
+  EXPECT_NEAR(s.stress()(1, 1), expected, 1e-12 * std::abs(expected));
+  EXPECT_NEAR(s.stress()(0, 1), 0.0, 1e-12 * std::abs(expected));
+  const auto d = s.diagnostics();
+  EXPECT_DOUBLE_EQ(d.coordination, 4.0);
+  EXPECT_NEAR(d.fabric(0, 0), 0.5, 1e-15); // half of the normals along x
+  EXPECT_NEAR(d.packing_fraction, 4 * M_PI * r * r / (4 * a * a), 1e-14);
+  EXPECT_NEAR(d.pressure, -expected, 1e-12 * std::abs(expected));
+  EXPECT_LT(d.unbalanced_force_ratio, 1e-12); // a perfect lattice is in equilibrium
+}
+
+TEST(Stress, SimpleCubicSpheresByHand)
+{
+  // 8 spheres, 24 contacts, 8 along each axis: sigma_xx = -8 k_n delta a / (8 a^3) = -k_n delta / a^2
+  const double r = 1e-3, delta = 2e-5, a = 2 * r - delta;
+  Packing<3>   p = lattice<3>(r, a);
+  DemSystem<3, LinearSpringDashpot> s(p.cell, p.x, p.radius, frictionless(), integration(1e-6));
+  s.compute_forces();
+  EXPECT_EQ(s.n_touching(), 24u);
+  const double expected = -1e5 * delta / (a * a);
+  for (int k = 0; k < 3; ++k)
+    EXPECT_NEAR(s.stress()(k, k), expected, 1e-12 * std::abs(expected));
+  EXPECT_NEAR(s.diagnostics().mechanical_coordination, 6.0, 1e-14);
+}
+
+TEST(Stress, KineticTermOfVelocityFluctuations)
+{
+  // two free particles moving with +-v along x: sigma_kin = -(1/V) sum m (v - <v>) (x) (v - <v>)
+  Packing<3>            p  = pair<3>(1e-3, 5e-3);
+  IntegrationParameters ip = integration(1e-6);
+  ip.kinetic_stress        = true;
+  DemSystem<3, LinearSpringDashpot> s(p.cell, p.x, p.radius, frictionless(), ip);
+  s.particles().v[0] = Vec<3>(0.3, 0, 0), s.particles().v[1] = Vec<3>(-0.1, 0, 0); // mean 0.1
+  s.step(s.cell().matrix());
+  const double m = s.particles().mass[0];
+  EXPECT_NEAR(s.stress()(0, 0), -2 * m * 0.2 * 0.2 / s.cell().volume(), 1e-12);
+  EXPECT_EQ(s.stress()(1, 1), 0.0);
+}
+
+TEST(Kinematics, ConstantVelocityGradientReproducesTheCellAndTheAffineMotion)
+{
+  // A contact-free gas under constant L: H(t) = exp(L t) H0 (evaluated from the path, to round-off),
+  // every particle at x(t) = exp(L t) x0, and the engine's step velocity gradient equal to L up to the
+  // O(dt^2) of the midpoint rule (H_{n+1} - H_n) H_{n+1/2}^{-1} / dt.
+  Mat<3> L;
+  L << 0.3, 1.2, -0.4, 0.1, -0.5, 0.7, 0.2, -0.3, 0.2;
+  L *= 100.0; // s^-1: a strain of order 0.2 over the run
+  Packing<3> p = lattice_gas<3>(27, 0.9e-3, 1.1e-3, 0.05, 1);
+  DemSystem<3, LinearSpringDashpot> s(p.cell, p.x, p.radius, frictionless(), integration(1e-6));
+  const Mat<3>   H0 = s.cell().matrix();
+  std::vector<Vec<3>> x0(27);
+  for (uint32_t id = 0; id < 27; ++id)
+    x0[id] = s.particles().x[s.index_of(id)];
+  Mat<3> incremental = H0;
+  const int n_steps = 2000;
+  for (int k = 1; k <= n_steps; ++k)
+    {
+      s.step(constant_velocity_gradient_path<3>(L, k * 1e-6, H0));
+      incremental = (Mat<3>::Identity() + L * 1e-6) * incremental;
+      ASSERT_EQ(s.n_touching(), 0u);
+    }
+  const Mat<3> exact = (L * (n_steps * 1e-6)).exp() * H0;
+  EXPECT_LT((s.cell().matrix() - exact).norm(), 1e-15 * exact.norm());
+  EXPECT_GT((incremental - exact).norm(), 1e-6 * exact.norm()); // what accumulating (I + L dt) would give
+  EXPECT_LT((s.velocity_gradient() - L).norm(), 1e-5 * L.norm());
+  const Mat<3> F = exact * H0.inverse();
+  for (uint32_t id = 0; id < 27; ++id)
+    EXPECT_LT((s.particles().x[s.index_of(id)] - F * x0[id]).norm(), 1e-14) << id;
+}
+
+TEST(Conservation, MomentumWithFrictionAndRotation)
+{
+  // Contact forces come in equal and opposite pairs: total momentum is conserved to round-off with
+  // friction, dashpots and rotations (no local damping, which is not pairwise).
+  Packing<3> p = lattice_gas<3>(216, 0.9e-3, 1.1e-3, 0.35, 3);
+  LinearSpringDashpot::Parameters law;
+  law.kn = 1e5, law.kt = 5e4, law.friction = 0.5, law.damping_ratio = 0.2;
+  DemSystem<3, LinearSpringDashpot> s(p.cell, p.x, p.radius, law, integration(4.5e-6));
+  Random rng(9);
+  Vec<3> momentum = Vec<3>::Zero();
+  for (std::size_t i = 0; i < s.n_particles(); ++i)
+    {
+      s.particles().v[i]     = Vec<3>(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1));
+      s.particles().omega[i] = Vec<3>(rng.uniform(-100, 100), 0, 0);
+      momentum += s.particles().mass[i] * s.particles().v[i];
+    }
+  std::size_t touching = 0;
+  for (int k = 0; k < 3000; ++k)
+    {
+      s.step(s.cell().matrix());
+      touching += s.n_touching();
+    }
+  ASSERT_GT(touching, 3000u); // collisions did happen
+  Vec<3> after = Vec<3>::Zero();
+  double scale = 0.0;
+  for (std::size_t i = 0; i < s.n_particles(); ++i)
+    {
+      after += s.particles().mass[i] * s.particles().v[i];
+      scale += s.particles().mass[i] * s.particles().v[i].norm();
+    }
+  EXPECT_LT((after - momentum).norm(), 1e-13 * scale);
+}
+
+TEST(Conservation, EnergyWithoutDampingAndFrictionStaysBounded)
+{
+  // Leapfrog is symplectic: with conservative contacts (no friction, dashpot or local damping) the
+  // energy of a vibrating dense packing oscillates without drift. The step is t_c/30 of a contact
+  // (dt = 1e-6 s): at the peer benchmark's coarse 4.5e-6 s (t_c/7) rattlers gain energy in every
+  // collision (measured: +21% over 0.09 s, against 0.2% at 1e-6 s), which damping removes in practice.
+  auto seed = dense_packing<2>(200, 1e5, 0.0, 4, false, 0.0);
+  auto law  = seed.law_parameters();
+  law.damping_ratio = 0.0;
+  auto ip           = seed.integration_parameters();
+  ip.time_step      = 1e-6;
+  DemSystem<2, LinearSpringDashpot> s(PeriodicCell<2>(seed.cell().matrix()), seed.particles().x,
+                                      seed.particles().radius, law, ip);
+  Random rng(2);
+  for (std::size_t i = 0; i < s.n_particles(); ++i)
+    s.particles().v[i] = Vec<2>(rng.uniform(-2e-2, 2e-2), rng.uniform(-2e-2, 2e-2));
+  const double e0 = s.kinetic_energy() + s.elastic_energy();
+  double       worst = 0.0, early = 0.0, late = 0.0;
+  const int    n = 40000, window = n / 10;
+  for (int k = 0; k < n; ++k)
+    {
+      s.step(s.cell().matrix());
+      const double e = s.kinetic_energy() + s.elastic_energy();
+      worst          = std::max(worst, std::abs(e - e0) / e0);
+      if (k < window)
+        early += e / window;
+      if (k >= n - window)
+        late += e / window;
+    }
+  EXPECT_GT(s.n_touching(), s.n_particles()); // still a dense contact network
+  EXPECT_LT(worst, 5e-3);
+  EXPECT_LT(std::abs(late - early) / e0, 2e-3) << "drift";
+}
+
+TEST(ContactHistory, KeptThroughNeighbourListRebuilds)
+{
+  // Shear a frictional packing until contacts carry tangential springs and particles crossed the cell
+  // boundary; a forced rebuild (wrap, spatial re-sort, new pair search) must keep every tangential
+  // force, seen as the force on the particle with the larger id.
+  auto s = dense_packing<3>(300, 1e5, 0.5, 8);
+  const Mat<3> H0 = s.cell().matrix();
+  for (int k = 1; k <= 3000; ++k)
+    {
+      Mat<3> F = Mat<3>::Identity();
+      F(0, 1)  = 2e-5 * k;
+      F(1, 1)  = 1.0 - 1e-5 * k;
+      s.step(F * H0);
+    }
+  s.compute_forces();
+  auto snapshot = [&]() {
+    std::map<std::pair<uint32_t, uint32_t>, Vec<3>> forces;
+    const auto &p = s.particles();
+    for (std::size_t c = 0; c < s.pairs().size(); ++c)
+      {
+        const auto  &h  = s.histories()[c];
+        const uint32_t a = p.id[s.pairs().i[c]], b = p.id[s.pairs().j[c]];
+        if (h.ft.squaredNorm() == 0.0)
+          continue;
+        forces[{std::min(a, b), std::max(a, b)}] = a < b ? h.ft : Vec<3>(-h.ft);
+      }
+    return forces;
+  };
+  const auto before = snapshot();
+  ASSERT_GT(before.size(), 300u);
+  auto reference = s; // continues without the forced rebuild
+  s.rebuild_neighbor_list();
+  const auto after = snapshot();
+  ASSERT_EQ(before.size(), after.size());
+  for (const auto &[key, f] : before)
+    {
+      ASSERT_TRUE(after.count(key)) << key.first << "-" << key.second;
+      EXPECT_EQ((after.at(key) - f).norm(), 0.0) << key.first << "-" << key.second;
+    }
+  // and the runs continue alike (summation order differs after re-sorting: round-off only)
+  for (int k = 0; k < 200; ++k)
+    {
+      s.step(s.cell().matrix());
+      reference.step(reference.cell().matrix());
+    }
+  EXPECT_LT((s.stress() - reference.stress()).norm(), 1e-9 * reference.stress().norm());
+}
+
+namespace
+{
+  /// Shears a frictional packing so that contacts carry tangential springs, relaxes it at rest, then
+  /// rotates the cell rigidly by 90 degrees about the axis in n steps (H = exp(W t) H1) beside an
+  /// unrotated copy; returns |sigma - Q sigma_fixed Q^T| / |sigma|.
+  template <int dim>
+  double rotation_error(DemSystem<dim, LinearSpringDashpot> s, const Mat<dim> &W, int n)
+  {
+    const Mat<dim> H0 = s.cell().matrix();
+    for (int k = 1; k <= 2000; ++k)
+      {
+        Mat<dim> F = Mat<dim>::Identity();
+        F(0, 1)    = 1e-5 * k;
+        s.step(F * H0);
+      }
+    s.set_local_damping(0.5);
+    relax(s, 1e-4, 20000);
+    s.set_local_damping(0.0);
+    s.zero_velocities();
+    auto           fixed = s;
+    const Mat<dim> H1    = s.cell().matrix();
+    const double   angle = 0.5 * M_PI, rate = angle / (n * s.time_step());
+    for (int k = 1; k <= n; ++k)
+      {
+        s.step(constant_velocity_gradient_path<dim>(Mat<dim>(rate * W), k * s.time_step(), H1));
+        fixed.step(H1);
+      }
+    s.compute_forces(), fixed.compute_forces(); // stresses at the final angle
+    EXPECT_GT(std::abs(fixed.stress()(0, 1)), 1e-2 * fixed.diagnostics().pressure) << "no shear stress to rotate";
+    const Mat<dim> Q        = (W * angle).exp();
+    const Mat<dim> expected = Q * fixed.stress() * Q.transpose();
+    return (s.stress() - expected).norm() / expected.norm();
+  }
+} // namespace
+
+TEST(Objectivity, RigidRotationOfTheCellRotatesTheStress)
+{
+  // sigma -> Q sigma Q^T with the tangential springs carried by their contacts. The velocity
+  // fluctuations are not rotated with the frame (the affine-frame equations of motion neglect that
+  // pseudo-force), so the packing is rotated at rest: the remaining error grows with the residual
+  // forces times the duration (2D: 3e-8 over 1000 steps, 1.6e-7 over 4000, measured). In 3D the
+  // tangent-plane transport is first order per step, which adds O(theta_step).
+  Mat<2> W2;
+  W2 << 0, -1, 1, 0;
+  EXPECT_LT(rotation_error(dense_packing<2>(300, 1e5, 0.5, 5, false, 0.0), W2, 1000), 1e-6);
+  const Vec<3> axis = Vec<3>(1, 2, 2) / 3.0;
+  Mat<3>       W3;
+  W3 << 0, -axis[2], axis[1], axis[2], 0, -axis[0], -axis[1], axis[0], 0;
+  const double error_3d = rotation_error(dense_packing<3>(300, 1e5, 0.5, 6, false, 0.0), W3, 2000);
+  EXPECT_LT(error_3d, 1e-3);
+}
+
+TEST(EnergyBalance, ClosesOnAShearedDensePacking)
+{
+  // boundary work = elastic + friction + dashpot + local damping + kinetic (+ initial), within 1% of
+  // the boundary work, on 2D and 3D packings sheared to 2% with friction, dashpots and local damping.
+  auto check = [](auto s, const char *name) {
+    constexpr int dim = std::decay_t<decltype(s.cell().matrix())>::RowsAtCompileTime;
+    const Mat<dim> H0 = s.cell().matrix();
+    for (int k = 1; k <= 4000; ++k)
+      {
+        Mat<dim> F = Mat<dim>::Identity();
+        F(0, 1)    = 5e-6 * k;
+        s.step(F * H0);
+      }
+    const EnergyBalance e = s.energy_balance();
+    EXPECT_GT(e.boundary_work, 0.0) << name;
+    EXPECT_GT(e.friction, 0.05 * e.boundary_work) << name << ": sliding should dissipate";
+    EXPECT_LT(std::abs(e.residual()), 1e-2 * e.boundary_work)
+      << name << ": W = " << e.boundary_work << " elastic " << e.elastic << " friction " << e.friction
+      << " dashpot " << e.dashpot << " local " << e.local_damping << " kinetic " << e.kinetic << " initial "
+      << e.initial;
+  };
+  check(dense_packing<2>(400, 1e5, 0.5, 12, true, 0.1), "2D");
+  check(dense_packing<3>(400, 1e5, 0.5, 13, true, 0.1), "3D");
+}
+
+TEST(TimeStep, CriticalEstimateFollowsStiffnessDensityAndDamping)
+{
+  Packing<3> p = lattice_gas<3>(27, 0.9e-3, 1.1e-3, 0.2, 1);
+  auto dt_c = [&](double kn, double density, double beta) {
+    LinearSpringDashpot::Parameters law = frictionless(kn);
+    law.damping_ratio                   = beta;
+    IntegrationParameters ip            = integration(1e-9);
+    ip.density                          = density;
+    return DemSystem<3, LinearSpringDashpot>(p.cell, p.x, p.radius, law, ip).critical_time_step();
+  };
+  const double base = dt_c(1e5, 2650, 0.0);
+  EXPECT_NEAR(dt_c(4e5, 2650, 0.0), 0.5 * base, 1e-12 * base);   // ~ 1/sqrt(k)
+  EXPECT_NEAR(dt_c(1e5, 4 * 2650, 0.0), 2 * base, 1e-12 * base); // ~ sqrt(m)
+  EXPECT_NEAR(dt_c(1e5, 2650, 0.3), base * (std::sqrt(1.09) - 0.3), 1e-12 * base);
+  // the peer benchmark's dt = 0.5 sqrt(m_min / k_n) is accepted, twice the estimate is refused
+  const double m_min = 2650.0 * 4.0 / 3.0 * M_PI * std::pow(0.9e-3, 3);
+  EXPECT_LT(0.5 * std::sqrt(m_min / 1e5), 0.9 * base);
+}
+
+TEST(TimeStep, TooLargeIsRefusedWithTheParameterName)
+{
+  Packing<3> p = lattice_gas<3>(27, 0.9e-3, 1.1e-3, 0.2, 1);
+  try
+    {
+      DemSystem<3, LinearSpringDashpot> s(p.cell, p.x, p.radius, frictionless(), integration(1e-4));
+      FAIL() << "accepted a time step of 1e-4 s";
+    }
+  catch (const InputError &e)
+    {
+      EXPECT_NE(std::string(e.what()).find("'time step'"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("critical"), std::string::npos) << e.what();
+    }
+}
+
+TEST(Failures, NonFiniteStateIsReportedWithStepAndParticle)
+{
+  Packing<3> p = lattice_gas<3>(27, 0.9e-3, 1.1e-3, 0.2, 1);
+  DemSystem<3, LinearSpringDashpot> s(p.cell, p.x, p.radius, frictionless(), integration(1e-6));
+  s.step(s.cell().matrix());
+  s.particles().v[s.index_of(13)][1] = std::nan("");
+  try
+    {
+      s.step(s.cell().matrix());
+      FAIL();
+    }
+  catch (const SimulationError &e)
+    {
+      EXPECT_NE(std::string(e.what()).find("step 2"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("particle 13"), std::string::npos) << e.what();
+    }
+}
+
+TEST(Failures, UnstableTimeStepEndsInARunawayReportNotInNaN)
+{
+  // With the time-step check defeated (coordination estimate 0.01) a dense packing at 4x the stable
+  // step blows up; the run must stop with a report before any non-finite number appears.
+  Packing<2> p = lattice_gas<2>(400, 0.9e-3, 1.1e-3, 0.6, 4, 2e-3);
+  IntegrationParameters ip = integration(3.6e-5, 2e-3);
+  ip.coordination_estimate = 0.01, ip.time_step_safety = 1.0;
+  DemSystem<2, LinearSpringDashpot> s(p.cell, p.x, p.radius, frictionless(), ip);
+  Random rng(2);
+  for (std::size_t i = 0; i < s.n_particles(); ++i)
+    s.particles().v[i] = Vec<2>(rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5));
+  try
+    {
+      for (int k = 0; k < 100000; ++k)
+        s.step(s.cell().matrix());
+      FAIL() << "no report";
+    }
+  catch (const SimulationError &e)
+    {
+      EXPECT_NE(std::string(e.what()).find("runaway kinetic energy"), std::string::npos) << e.what();
+    }
+}
+
+TEST(SceneFeatures, FrictionlessScenesDoNotIntegrateRotations)
+{
+  // mu = 0 and no rolling resistance: no torque pass, angular velocities are left untouched.
+  Packing<2> p = lattice_gas<2>(100, 0.9e-3, 1.1e-3, 0.6, 4, 2e-3);
+  DemSystem<2, LinearSpringDashpot> s(p.cell, p.x, p.radius, frictionless(), integration(4e-6, 2e-3));
+  for (std::size_t i = 0; i < s.n_particles(); ++i)
+    s.particles().omega[i] = 1.0, s.particles().v[i] = Vec<2>(0.3, -0.2) * (i % 3 == 0 ? 1.0 : -0.5);
+  for (int k = 0; k < 500; ++k)
+    s.step(s.cell().matrix());
+  for (std::size_t i = 0; i < s.n_particles(); ++i)
+    EXPECT_EQ(s.particles().omega[i], 1.0);
+}
