@@ -20,7 +20,7 @@ namespace
     std::size_t   n     = 8000;
     unsigned long steps = 20000;
     int           tile  = 1;
-    std::string   gas;
+    std::string   gas, dump;
     bool          json = false;
   };
 
@@ -30,7 +30,8 @@ namespace
                  "fe2dem-bench-dem: %s\n"
                  "usage: fe2dem-bench-dem [--dim 2|3] [--n N] [--steps S] [--tile K] [--gas FILE] [--json]\n"
                  "  --tile K   compact N particles, then shear the K^dim periodic replicas (N K^dim particles)\n"
-                 "  --gas FILE start from a peer gas file (../shared/peers/common/gen_init.py) instead\n",
+                 "  --gas FILE start from a peer gas file (../shared/peers/common/gen_init.py) instead\n"
+                 "  --lammps-dump FILE  shear the peers' compacted LAMMPS state (no compaction)\n",
                  why);
     std::exit(2);
   }
@@ -58,6 +59,8 @@ namespace
               o.tile = std::stoi(value());
             else if (arg == "--gas")
               o.gas = value();
+            else if (arg == "--lammps-dump")
+              o.dump = value();
             else if (arg == "--json")
               o.json = true;
             else if (arg == "--help" || arg == "-h")
@@ -92,26 +95,32 @@ namespace
     integration.local_damping = 0.2; // compaction only
 
     Packing<dim> gas;
-    if (!o.gas.empty())
+    if (!o.gas.empty() && o.dump.empty())
       {
         if constexpr (dim == 3)
           gas = read_peer_gas(o.gas);
       }
-    else
+    else if (o.dump.empty())
       gas = lattice_gas<dim>(o.n, r_min, r_max, 0.30, 12345, thickness);
 
-    const auto t_prep = std::chrono::steady_clock::now();
-    System     compact(gas.cell, gas.x, gas.radius, law, integration);
-    CompactionParameters cp;
-    cp.target_pressure = 1e5;
-    const CompactionReport rep = compress_isotropic(compact, cp);
-    compact.zero_velocities();
-    relax(compact, 1e-3, 2000);
-
-    Packing<dim> dense;
-    dense.cell = PeriodicCell<dim>(compact.cell().matrix());
-    dense.x    = compact.particles().x;
-    dense.radius = compact.particles().radius;
+    const auto       t_prep = std::chrono::steady_clock::now();
+    CompactionReport rep;
+    Packing<dim>     dense;
+    if constexpr (dim == 3)
+      if (!o.dump.empty())
+        dense = read_lammps_dump(o.dump);
+    if (dense.x.empty())
+      {
+        System               compact(gas.cell, gas.x, gas.radius, law, integration);
+        CompactionParameters cp;
+        cp.target_pressure = 1e5;
+        rep                = compress_isotropic(compact, cp);
+        compact.zero_velocities();
+        relax(compact, 1e-3, 2000);
+        dense.cell   = PeriodicCell<dim>(compact.cell().matrix());
+        dense.x      = compact.particles().x;
+        dense.radius = compact.particles().radius;
+      }
     if (o.tile > 1)
       dense = tile(dense, o.tile);
     integration.local_damping = 0.0;
@@ -169,8 +178,8 @@ int main(int argc, char **argv)
   const Options o = parse(argc, argv);
   try
     {
-      if (!o.gas.empty() && o.dim != 3)
-        usage("--gas files are 3D");
+      if ((!o.gas.empty() || !o.dump.empty()) && o.dim != 3)
+        usage("--gas and --lammps-dump files are 3D");
       return o.dim == 2 ? run<2>(o) : run<3>(o);
     }
   catch (const std::exception &e)

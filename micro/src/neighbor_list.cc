@@ -42,15 +42,36 @@ namespace fe2dem::micro
     return index;
   }
 
+  namespace
+  {
+    /// Interleaves the bits of the cell coordinates (Morton / Z order): cells close in space get close
+    /// keys in every direction, not only along the fastest axis as in row-major order.
+    template <int dim>
+    uint64_t morton_key(const Eigen::Matrix<int, dim, 1> &c)
+    {
+      uint64_t key = 0;
+      for (int bit = 0; bit < 21; ++bit)
+        for (int k = 0; k < dim; ++k)
+          key |= static_cast<uint64_t>((c[k] >> bit) & 1) << (dim * bit + k);
+      return key;
+    }
+  } // namespace
+
   template <int dim>
   std::vector<uint32_t> LinkedCells<dim>::spatial_order(const std::vector<Vec<dim>> &s) const
   {
-    std::vector<uint32_t> key(s.size()), start(n_total_ + 1, 0), order(s.size());
+    std::vector<std::pair<uint64_t, uint32_t>> keyed(s.size());
+    Eigen::Matrix<int, dim, 1>                 c;
     for (std::size_t p = 0; p < s.size(); ++p)
-      ++start[(key[p] = cell_of(s[p])) + 1];
-    std::partial_sum(start.begin(), start.end(), start.begin());
+      {
+        for (int k = 0; k < dim; ++k)
+          c[k] = std::min(std::max(static_cast<int>(s[p][k] * n_[k]), 0), n_[k] - 1);
+        keyed[p] = {morton_key<dim>(c), static_cast<uint32_t>(p)};
+      }
+    std::sort(keyed.begin(), keyed.end());
+    std::vector<uint32_t> order(s.size());
     for (std::size_t p = 0; p < s.size(); ++p)
-      order[start[key[p]]++] = static_cast<uint32_t>(p);
+      order[p] = keyed[p].second;
     return order;
   }
 

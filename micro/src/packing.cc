@@ -109,6 +109,60 @@ namespace fe2dem::micro
     return p;
   }
 
+  Packing<3> read_lammps_dump(const std::string &file)
+  {
+    std::ifstream in(file);
+    if (!in)
+      throw InputError("cannot open the LAMMPS dump '" + file + "'");
+    Packing<3>  p;
+    std::string line;
+    std::size_t n = 0;
+    double      lo = 0.0, hi = 0.0;
+    bool        have_box = false;
+    while (std::getline(in, line))
+      {
+        if (line.rfind("ITEM: NUMBER OF ATOMS", 0) == 0)
+          {
+            if (!std::getline(in, line) || !(std::istringstream(line) >> n))
+              throw InputError(file + ": unreadable atom count");
+          }
+        else if (line.rfind("ITEM: BOX BOUNDS", 0) == 0)
+          {
+            for (int k = 0; k < 3; ++k)
+              {
+                double a, b;
+                if (!std::getline(in, line) || !(std::istringstream(line) >> a >> b))
+                  throw InputError(file + ": unreadable box bounds");
+                if (k == 0)
+                  lo = a, hi = b;
+                else if (std::abs(b - a - (hi - lo)) > 1e-12 * (hi - lo))
+                  throw InputError(file + ": the box is not a cube");
+              }
+            have_box = true;
+          }
+        else if (line.rfind("ITEM: ATOMS id radius x y z", 0) == 0)
+          {
+            for (std::size_t k = 0; k < n; ++k)
+              {
+                if (!std::getline(in, line))
+                  throw InputError(file + ": " + std::to_string(k) + " atoms of " + std::to_string(n));
+                std::istringstream s(line);
+                long               id;
+                double             r;
+                Vec<3>             x;
+                if (!(s >> id >> r >> x[0] >> x[1] >> x[2]) || !(r > 0.0))
+                  throw InputError(file + ": bad atom line '" + line + "'");
+                p.x.push_back(x - Vec<3>::Constant(lo));
+                p.radius.push_back(r);
+              }
+          }
+      }
+    if (!have_box || p.x.empty())
+      throw InputError(file + ": no box or no atoms (expected columns 'id radius x y z')");
+    p.cell = PeriodicCell<3>((hi - lo) * Mat<3>::Identity());
+    return p;
+  }
+
   namespace
   {
     /// Voigt bulk modulus of a contact network of linear springs k at coordination Z:

@@ -31,7 +31,7 @@ namespace fe2dem::micro
     uint32_t cell_of(const Vec<dim> &s) const;
     uint32_t n_cells() const { return n_total_; }
 
-    /// Order of the particles by cell (the memory order that follows space).
+    /// Order of the particles by the Morton (Z-order) key of their cell: memory order follows space.
     std::vector<uint32_t> spatial_order(const std::vector<Vec<dim>> &s) const;
 
     /// Every pair (i < j, image) with |x_j + H n - x_i| < r_i + r_j + skin. s must be wrapped into [0,1).

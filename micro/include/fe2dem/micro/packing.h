@@ -45,6 +45,10 @@ namespace fe2dem::micro
   /// Reads a peer gas file: the cube edge L on the first line, then "x y z r" per particle.
   Packing<3> read_peer_gas(const std::string &file);
 
+  /// Reads a LAMMPS text dump with a cubic box and columns "id radius x y z ..." (the compacted states
+  /// written by ../shared/peers/lammps/in.compress), so that fe2dem starts from the peers' packing.
+  Packing<3> read_lammps_dump(const std::string &file);
+
   struct CompactionParameters
   {
     double target_pressure   = 1e5;  ///< Pa, positive in compression

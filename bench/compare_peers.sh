@@ -1,0 +1,76 @@
+#!/usr/bin/env bash
+# fe2dem against LAMMPS and YADE on the standard periodic RVE, measured in one run on this machine
+# (the machines are shared and noisy: compare ratios, not absolute times).
+#   usage: bench/compare_peers.sh [PEERS_DIR]      (default ../shared/peers; about 15 minutes)
+# Installs yade and lammps from Debian if missing, copies the peer scripts to a scratch folder, prepares
+# their compacted states, then times the shear loop of every code, single core, and prints the table.
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+peers_src=${1:-$root/../shared/peers}
+[ -d "$peers_src" ] || { echo "compare_peers: no peer scripts at $peers_src" >&2; exit 2; }
+for p in yade lammps; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing="${missing:-} $p"
+done
+if [ -n "${missing:-}" ]; then
+  sudo_cmd=(); [ "$(id -u)" -ne 0 ] && sudo_cmd=(sudo)
+  "${sudo_cmd[@]}" apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y --no-install-recommends $missing
+fi
+"$root/scripts/setup" > /dev/null
+
+work=${FE2DEM_PEERS_WORK:-$root/build/bench-peers}
+mkdir -p "$work"
+if [ ! -d "$work/peers" ]; then cp -r "$peers_src" "$work/peers"; chmod -R u+w "$work/peers"; fi
+cd "$work/peers"
+mkdir -p logs
+[ -f common/init_8000.txt ] || bash run_bench.sh init > logs/init.out 2>&1
+if [ ! -f logs/lmp_state_8000.restart ] || [ ! -f logs/yade_state_8000_cundall.yade.gz ]; then
+  bash run_bench.sh compress | tee logs/compress.out   # about 10 minutes
+fi
+[ -f floor/floor ] || g++ -O3 -march=native -fopenmp -o floor/floor floor/floor.cpp
+
+results="$work/results.jsonl"; : > "$results"
+ours() {  # N TILE STEPS [extra options]
+  OMP_NUM_THREADS=1 "$root/build/bin/fe2dem-bench-dem" --n "$1" --tile "$2" --steps "$3" "${@:4}" --json |
+    python3 -c "import sys,json; d=json.load(sys.stdin); d['tool']='fe2dem'; print(json.dumps(d))" >> "$results"
+}
+lmp() {   # N STEPS
+  (cd lammps && OMP_NUM_THREADS=1 lmp -in in.shear -var N "$1" -var NSTEPS "$2" -var TAG cmp \
+     -log ../logs/lmp_cmp_$1.log > ../logs/lmp_cmp_$1.out 2>&1)
+  python3 lammps/parse_lmp.py logs/lmp_cmp_$1.log "$1" 1 cmp logs | sed -n 's/^SHEAR //p' >> "$results"
+}
+yd() {    # N STEPS
+  (cd yade && OMP_NUM_THREADS=1 yade -j1 -n -x rve_peri.py shear "$1" cundall "$2" cmp > ../logs/yade_cmp_$1.log 2>&1)
+  sed -n 's/^SHEAR //p' logs/yade_cmp_$1.log >> "$results"
+}
+flr() {   # N STEPS
+  OMP_NUM_THREADS=1 floor/floor logs/lmp_state_$1.dump 1 "$2" 5 | grep 'kernel=full+int' |
+    python3 -c "import sys,re; l=sys.stdin.read(); g=lambda k: float(re.search(k+r'=(\S+)', l).group(1)); import json; print(json.dumps(dict(tool='floor', N=int(g('N')), contact_steps_per_s=g('contact_steps_per_s'), particle_steps_per_s=g('particle_steps_per_s'))))" >> "$results"
+}
+echo "timing (single core): fe2dem, LAMMPS, YADE, floor ..."
+# fe2dem shears the very packing LAMMPS compacted (same contacts), then its own compaction for scaling
+ours 1000 1 20000 --lammps-dump logs/lmp_state_1000.dump; lmp 1000 20000; yd 1000 20000; flr 1000 4000
+ours 8000 1 20000 --lammps-dump logs/lmp_state_8000.dump; lmp 8000 20000; yd 8000 5000; flr 8000 1000
+ours 1000 1 4000; ours 1000 4 2000
+python3 - "$results" <<'PY'
+import json, sys
+rows = [json.loads(l) for l in open(sys.argv[1])]
+def get(tool, n):
+    for r in rows:
+        if r.get('tool') == tool and (r.get('N') or r.get('n_particles')) == n and r.get('compaction_steps', 0) == 0:
+            return r.get('contact_steps_per_s') or r.get('contact_steps_per_second'), r.get('particle_steps_per_s') or r.get('particle_steps_per_second')
+    return None, None
+print("| N | fe2dem contact-steps/s | LAMMPS | YADE | floor | fe2dem/LAMMPS | fe2dem/YADE | ns per contact-step (fe2dem) |")
+print("|---|---|---|---|---|---|---|---|")
+for n in (1000, 8000):
+    f, _ = get('fe2dem', n); l, _ = get('lammps', n); y, _ = get('yade', n); fl, _ = get('floor', n)
+    fmt = lambda v: '%.3e' % v if v else '-'
+    ratio = lambda a, b: '%.2f' % (a / b) if a and b else '-'
+    print(f"| {n} | {fmt(f)} | {fmt(l)} | {fmt(y)} | {fmt(fl)} | {ratio(f, l)} | {ratio(f, y)} | {1e9 / f:.1f} |")
+own = [r for r in rows if r.get('tool') == 'fe2dem' and r.get('compaction_steps', 0) > 0]
+p1 = next((r['particle_steps_per_second'] for r in own if r['n_particles'] == 1000), None)
+p64 = next((r['particle_steps_per_second'] for r in own if r['n_particles'] == 64000), None)
+if p1 and p64:
+    print(f"\ncost per particle-step, N = 64000 (4^3 tiles of the N = 1000 packing) vs N = 1000: {p1 / p64:.3f}x")
+PY
+echo "raw results: $results"
