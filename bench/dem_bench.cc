@@ -22,6 +22,7 @@ namespace
     int           tile  = 1;
     std::string   gas, dump;
     bool          json = false;
+    double        skin = 0.2;
   };
 
   [[noreturn]] void usage(const char *why)
@@ -31,7 +32,8 @@ namespace
                  "usage: fe2dem-bench-dem [--dim 2|3] [--n N] [--steps S] [--tile K] [--gas FILE] [--json]\n"
                  "  --tile K   compact N particles, then shear the K^dim periodic replicas (N K^dim particles)\n"
                  "  --gas FILE start from a peer gas file (../shared/peers/common/gen_init.py) instead\n"
-                 "  --lammps-dump FILE  shear the peers' compacted LAMMPS state (no compaction)\n",
+                 "  --lammps-dump FILE  shear the peers' compacted LAMMPS state (no compaction)\n"
+                 "  --skin S   Verlet skin over the smallest radius for the shear (default 0.2)\n",
                  why);
     std::exit(2);
   }
@@ -61,6 +63,8 @@ namespace
               o.gas = value();
             else if (arg == "--lammps-dump")
               o.dump = value();
+            else if (arg == "--skin")
+              o.skin = std::stod(value());
             else if (arg == "--json")
               o.json = true;
             else if (arg == "--help" || arg == "-h")
@@ -124,6 +128,7 @@ namespace
     if (o.tile > 1)
       dense = tile(dense, o.tile);
     integration.local_damping = 0.0;
+    integration.skin_ratio    = o.skin;
     law.friction              = 0.5;
     System shear(dense.cell, dense.x, dense.radius, law, integration);
     shear.step(shear.cell().matrix()); // settle one step so that contacts are counted

@@ -9,8 +9,10 @@ option(FE2DEM_NATIVE "Tune for the build machine (-march=native)" ON)
 
 add_library(fe2dem_flags INTERFACE)
 # -Wno-maybe-uninitialized: GCC 12 false positives inside Eigen's AVX-512 intrinsics with -march=native
+# -ffp-contract=fast: fused multiply-adds (ISO C++ mode turns them off); results stay deterministic
+# for a given binary
 target_compile_options(fe2dem_flags INTERFACE -Wall -Wextra -Wpedantic -Wno-unused-parameter -Wno-maybe-uninitialized
-                       $<$<CONFIG:Release>:-O3>)
+                       -ffp-contract=fast $<$<CONFIG:Release>:-O3>)
 if(FE2DEM_NATIVE)
   include(CheckCXXCompilerFlag)
   check_cxx_compiler_flag(-march=native FE2DEM_HAS_MARCH_NATIVE)

@@ -218,62 +218,156 @@ namespace fe2dem::micro
     const History         zero    = zero_history<History>();
     const double          dt      = integration_.time_step;
 
-    Mat<dim>           sigma = Mat<dim>::Zero();
+    // the loop is written in components: Eigen's expression templates on 3-vectors cost here about
+    // twice the instructions of the arithmetic itself (measured with callgrind)
+    double Lc[dim][dim];
+    for (int a = 0; a < dim; ++a)
+      for (int b = 0; b < dim; ++b)
+        Lc[a][b] = L(a, b);
+    double             sigma[dim][dim] = {};
     ContactDissipation dissipation;
     std::size_t        n_touch = 0, n_slide = 0;
-    const std::size_t  n_pairs = pairs_.size();
+    // pass 1, branch-free: which rows touch (a third of the Verlet rows do not, in an order the branch
+    // predictor cannot learn); the history of a row that does not touch is reset (contact lost)
+    const std::size_t n_pairs = pairs_.size();
+    touching_.resize(n_pairs);
+    uint32_t *const touching = touching_.data();
+    std::size_t     n_candidates = 0;
     for (std::size_t c = 0; c < n_pairs; ++c)
       {
-        const uint32_t i    = ci[c], j = cj[c];
-        const Vec<dim> l    = x[j] - x[i] + offsets[image[c]];
-        const double   d2   = l.squaredNorm();
-        const double   sumr = radius[i] + radius[j];
-        if (d2 >= sumr * sumr)
+        const uint32_t i = ci[c], j = cj[c];
+        const double *xi = x[i].data(), *xj = x[j].data(), *off = offsets[image[c]].data();
+        double        d2 = 0.0;
+        for (int k = 0; k < dim; ++k)
           {
-            history[c] = zero; // contact lost: its history goes with it
-            continue;
+            const double lk = xj[k] - xi[k] + off[k];
+            d2 += lk * lk;
           }
-        const double         dist = std::sqrt(d2);
-        ContactGeometry<dim> g;
-        g.n       = l / dist;
-        g.overlap = sumr - dist;
-        // relative velocity: fluctuations plus the affine part L l (DESIGN.md, micro/)
-        g.v_rel   = v[j] - v[i] + L * l;
-        // contact-point arms a_i + a_j = |l|, so that a rigid rotation of the pair gives no relative motion
-        const double a_i = radius[i] - 0.5 * g.overlap, a_j = radius[j] - 0.5 * g.overlap;
-        if constexpr (F::rotation)
-          {
-            g.omega_i = omega[i] + w_cell;
-            g.omega_j = omega[j] + w_cell;
-            g.v_rel += cross(g.omega_j, Vec<dim>(-a_j * g.n)) - cross(g.omega_i, Vec<dim>(a_i * g.n));
-          }
-        else
-          g.omega_i = g.omega_j = w_cell;
-        g.r_eff = radius[i] * radius[j] / sumr;
-        g.m_eff = 1.0 / (inv_m[i] + inv_m[j]);
-
-        const ContactForce<dim> out = Law::template compute<dim, F>(g, law_, history[c], dt, &dissipation);
-        force[j] += out.f;
-        force[i] -= out.f;
-        if constexpr (F::rotation)
-          {
-            const auto arm_torque = cross(g.n, out.f); // torque of f about the contact, per unit arm
-            torque[i] -= a_i * arm_torque;
-            torque[j] -= a_j * arm_torque;
-            if constexpr (F::rolling)
-              {
-                torque[j] += out.couple;
-                torque[i] -= out.couple;
-              }
-          }
-        // Love-Weber stress, tension positive: sigma = -(1/V) sum_c f_c (x) l_c with f_c the force on j
-        // and l_c = x_j - x_i (lecture week 7; paper eq. 11)
-        sigma.noalias() -= out.f * l.transpose();
-        ++n_touch;
-        if (out.sliding)
-          ++n_slide;
+        const double sumr    = radius[i] + radius[j];
+        const bool   touches = d2 < sumr * sumr;
+        touching[n_candidates] = static_cast<uint32_t>(c);
+        n_candidates += touches;
+        if (!touches)
+          history[c] = zero;
       }
-    stress_contact_ = sigma / rve_volume();
+    // passes 2-4 over blocks of touching rows: geometry, contact law, accumulation. Short loops with
+    // independent iterations overlap in the out-of-order core; one long loop body was latency bound.
+    constexpr std::size_t block = 64;
+    ContactGeometry<dim>  geometry[block];
+    ContactForce<dim>     result[block];
+    Vec<dim>              branch[block];
+    double                arm_i[block], arm_j[block];
+    for (std::size_t t0 = 0; t0 < n_candidates; t0 += block)
+      {
+        const std::size_t nb = std::min(block, n_candidates - t0);
+        for (std::size_t b = 0; b < nb; ++b)
+          {
+            const std::size_t c = touching[t0 + b];
+            const uint32_t    i = ci[c], j = cj[c];
+            const double *xi = x[i].data(), *xj = x[j].data(), *off = offsets[image[c]].data();
+            Vec<dim>     &l  = branch[b];
+            double        d2 = 0.0;
+            for (int k = 0; k < dim; ++k)
+              {
+                l[k] = xj[k] - xi[k] + off[k];
+                d2 += l[k] * l[k];
+              }
+            const double          sumr = radius[i] + radius[j];
+            const double          dist = std::sqrt(d2), inv_dist = 1.0 / dist;
+            ContactGeometry<dim> &g    = geometry[b];
+            g.overlap                  = sumr - dist;
+            // relative velocity: fluctuations plus the affine part L l (DESIGN.md, micro/)
+            const double *vi = v[i].data(), *vj = v[j].data();
+            for (int a = 0; a < dim; ++a)
+              {
+                g.n[a]    = l[a] * inv_dist;
+                double Ll = 0.0;
+                for (int k = 0; k < dim; ++k)
+                  Ll += Lc[a][k] * l[k];
+                g.v_rel[a] = vj[a] - vi[a] + Ll;
+              }
+            // contact-point arms a_i + a_j = |l|: a rigid rotation of the pair gives no relative motion,
+            // omega_j x (-a_j n) - omega_i x (a_i n) = -(a_i omega_i + a_j omega_j) x n
+            const double a_i = radius[i] - 0.5 * g.overlap, a_j = radius[j] - 0.5 * g.overlap;
+            arm_i[b] = a_i, arm_j[b] = a_j;
+            if constexpr (F::rotation)
+              {
+                g.omega_i = omega[i] + w_cell;
+                g.omega_j = omega[j] + w_cell;
+                if constexpr (dim == 3)
+                  {
+                    const double wx = a_i * g.omega_i[0] + a_j * g.omega_j[0];
+                    const double wy = a_i * g.omega_i[1] + a_j * g.omega_j[1];
+                    const double wz = a_i * g.omega_i[2] + a_j * g.omega_j[2];
+                    g.v_rel[0] -= wy * g.n[2] - wz * g.n[1];
+                    g.v_rel[1] -= wz * g.n[0] - wx * g.n[2];
+                    g.v_rel[2] -= wx * g.n[1] - wy * g.n[0];
+                  }
+                else
+                  {
+                    const double w = a_i * g.omega_i + a_j * g.omega_j;
+                    g.v_rel[0] += w * g.n[1];
+                    g.v_rel[1] -= w * g.n[0];
+                  }
+              }
+            else
+              g.omega_i = g.omega_j = w_cell;
+            g.r_eff = radius[i] * radius[j] / sumr;
+            g.m_eff = 1.0 / (inv_m[i] + inv_m[j]);
+          }
+        for (std::size_t b = 0; b < nb; ++b)
+          result[b] = Law::template compute<dim, F>(geometry[b], law_, history[touching[t0 + b]], dt, &dissipation);
+        for (std::size_t b = 0; b < nb; ++b)
+          {
+            const std::size_t        c   = touching[t0 + b];
+            const uint32_t           i   = ci[c], j = cj[c];
+            const ContactForce<dim> &out = result[b];
+            const Vec<dim>          &n   = geometry[b].n;
+            const Vec<dim>          &l   = branch[b];
+            double *fi = force[i].data(), *fj = force[j].data();
+            for (int k = 0; k < dim; ++k)
+              {
+                fj[k] += out.f[k];
+                fi[k] -= out.f[k];
+              }
+            if constexpr (F::rotation)
+              {
+                const double a_i = arm_i[b], a_j = arm_j[b];
+                if constexpr (dim == 3) // torque of f about the contact per unit arm: n x f
+                  {
+                    const double tx = n[1] * out.f[2] - n[2] * out.f[1];
+                    const double ty = n[2] * out.f[0] - n[0] * out.f[2];
+                    const double tz = n[0] * out.f[1] - n[1] * out.f[0];
+                    double *ti = torque[i].data(), *tj = torque[j].data();
+                    ti[0] -= a_i * tx, ti[1] -= a_i * ty, ti[2] -= a_i * tz;
+                    tj[0] -= a_j * tx, tj[1] -= a_j * ty, tj[2] -= a_j * tz;
+                  }
+                else
+                  {
+                    const double tq = n[0] * out.f[1] - n[1] * out.f[0];
+                    torque[i] -= a_i * tq;
+                    torque[j] -= a_j * tq;
+                  }
+                if constexpr (F::rolling)
+                  {
+                    torque[j] += out.couple;
+                    torque[i] -= out.couple;
+                  }
+              }
+            // Love-Weber stress, tension positive: sigma = -(1/V) sum_c f_c (x) l_c with f_c the force
+            // on j and l_c = x_j - x_i (lecture week 7; paper eq. 11)
+            for (int a = 0; a < dim; ++a)
+              for (int k = 0; k < dim; ++k)
+                sigma[a][k] -= out.f[a] * l[k];
+            n_slide += out.sliding;
+          }
+      }
+    n_touch = n_candidates;
+    Mat<dim> sigma_sum;
+    for (int a = 0; a < dim; ++a)
+      for (int b = 0; b < dim; ++b)
+        sigma_sum(a, b) = sigma[a][b];
+    stress_contact_ = sigma_sum / rve_volume();
     n_touching_     = n_touch;
     n_sliding_      = n_slide;
     if constexpr (F::energy)

@@ -61,6 +61,32 @@ namespace fe2dem::micro
     inline Vec<2> to_vector(double ft, const Vec<2> &n) { return ft * direction(n); }
     inline Vec<3> to_vector(const Vec<3> &ft, const Vec<3> &) { return ft; }
 
+    /// h -= k (v - (v.n) n) in components (vn = v.n given): the incremental tangential spring.
+    inline void add_spring_increment(double &h, const Vec<2> &v, double, const Vec<2> &n, double k)
+    {
+      h -= k * (n[0] * v[1] - n[1] * v[0]);
+    }
+    inline void add_spring_increment(Vec<3> &h, const Vec<3> &v, double vn, const Vec<3> &n, double k)
+    {
+      for (int a = 0; a < 3; ++a)
+        h[a] -= k * (v[a] - vn * n[a]);
+    }
+    /// f += the tangential force vector of h.
+    inline void add_to_force(Vec<2> &f, double h, const Vec<2> &n) { f[0] -= h * n[1], f[1] += h * n[0]; }
+    inline void add_to_force(Vec<3> &f, const Vec<3> &h, const Vec<3> &)
+    {
+      for (int a = 0; a < 3; ++a)
+        f[a] += h[a];
+    }
+    template <int dim>
+    inline double dot(const Vec<dim> &a, const Vec<dim> &b)
+    {
+      double d = 0.0;
+      for (int k = 0; k < dim; ++k)
+        d += a[k] * b[k];
+      return d;
+    }
+
     /// Carries a tangential history with its contact from the last step's plane to the current one:
     /// projection onto the plane normal to n with the magnitude kept, then the twist about n by the
     /// mean spin of the pair (the rotation of the contact frame; YADE ScGeom, Šmilauer 2010, sec. 2.2).
@@ -69,27 +95,38 @@ namespace fe2dem::micro
     inline void rotate_with_contact(Vec<3> &h, const Vec<3> &n, const Vec<3> &omega_i, const Vec<3> &omega_j,
                                     double dt)
     {
-      const double hn = h.dot(n);
-      const double in_plane_sq = h.squaredNorm() - hn * hn;
-      if (!(in_plane_sq > 0.0))
+      // written out in components: this runs once per sliding or sticking contact and step
+      const double hx = h[0], hy = h[1], hz = h[2], nx = n[0], ny = n[1], nz = n[2];
+      const double hh = hx * hx + hy * hy + hz * hz;
+      if (hh == 0.0)
+        return;
+      // 1/|h|^2 depends on the stored history only, so its division starts before the geometry is known
+      const double inv_hh = 1.0 / hh;
+      const double hn     = hx * nx + hy * ny + hz * nz;
+      // rescale to the old magnitude: sqrt(hh / (hh - hn^2)) = 1 / sqrt(1 - y), y = hn^2 / hh; the series
+      // for the tiny y of one step (error below 1e-18), exact otherwise
+      const double y = hn * hn * inv_hh;
+      if (!(y < 1.0))
         {
           h.setZero();
           return;
         }
-      // rescale to the old magnitude: sqrt(1 + x) with x = hn^2 / |h_plane|^2, a series for the tiny
-      // x of one step (error below 1e-18), exact otherwise
-      const double x     = hn * hn / in_plane_sq;
-      const double scale = x < 1e-6 ? 1.0 + x * (0.5 - 0.125 * x) : std::sqrt(1.0 + x);
-      h                  = scale * (h - hn * n);
+      const double scale = y < 1e-6 ? 1.0 + y * (0.5 + 0.375 * y) : 1.0 / std::sqrt(1.0 - y);
+      const double px = scale * (hx - hn * nx), py = scale * (hy - hn * ny), pz = scale * (hz - hn * nz);
       // twist about n by theta = mean spin . n dt: h cos(theta) + (n x h) sin(theta), series for small theta
-      const double theta = 0.5 * (omega_i + omega_j).dot(n) * dt;
-      const double t2    = theta * theta;
+      const double theta = 0.5 * dt *
+                           ((omega_i[0] + omega_j[0]) * nx + (omega_i[1] + omega_j[1]) * ny +
+                            (omega_i[2] + omega_j[2]) * nz);
+      const double t2 = theta * theta;
       double       c, s;
       if (t2 < 1e-6)
-        c = 1.0 - 0.5 * t2 * (1.0 - t2 / 12.0), s = theta * (1.0 - t2 / 6.0 * (1.0 - t2 / 20.0));
+        c = 1.0 - 0.5 * t2 * (1.0 - t2 * (1.0 / 12.0)),
+        s = theta * (1.0 - t2 * (1.0 / 6.0) * (1.0 - t2 * (1.0 / 20.0)));
       else
         c = std::cos(theta), s = std::sin(theta);
-      h = c * h + s * n.cross(h);
+      h[0] = c * px + s * (ny * pz - nz * py);
+      h[1] = c * py + s * (nz * px - nx * pz);
+      h[2] = c * pz + s * (nx * py - ny * px);
     }
 
     /// Rolling: relative rotation rate of j with respect to i, normal to the contact axis in 3D.

@@ -65,12 +65,13 @@ namespace fe2dem::micro
     static ContactForce<dim> compute(const ContactGeometry<dim> &g, const Parameters &p, History<dim> &h,
                                      double dt, ContactDissipation *dissipation)
     {
-      const double vn       = g.v_rel.dot(g.n); // = -d(delta)/dt
+      const double vn       = tangent::dot<dim>(g.v_rel, g.n); // = -d(delta)/dt
       const double c_n      = 2.0 * p.damping_ratio * std::sqrt(g.m_eff * p.kn);
       const double fn       = p.kn * g.overlap - c_n * vn;
       ContactForce<dim> out;
       out.fn      = fn;
-      out.f       = fn * g.n;
+      for (int k = 0; k < dim; ++k)
+        out.f[k] = fn * g.n[k];
       out.sliding = false;
       out.couple  = RotationTraits<dim>::zero();
       if constexpr (F::energy)
@@ -78,13 +79,13 @@ namespace fe2dem::micro
       if constexpr (F::tangential)
         {
           tangent::rotate_with_contact(h.ft, g.n, g.omega_i, g.omega_j, dt);
-          h.ft -= p.kt * dt * tangent::component(g.v_rel, g.n);
+          tangent::add_spring_increment(h.ft, g.v_rel, vn, g.n, p.kt * dt);
           double excess = 0.0;
           out.sliding   = cap(h.ft, p.friction * std::max(fn, 0.0), excess);
           if constexpr (F::energy)
             if (out.sliding)
               dissipation->friction += tangent::magnitude(h.ft) * excess / p.kt;
-          out.f += tangent::to_vector(h.ft, g.n);
+          tangent::add_to_force(out.f, h.ft, g.n);
         }
       if constexpr (F::rolling)
         {
@@ -170,12 +171,13 @@ namespace fe2dem::micro
     {
       const double root_a = std::sqrt(g.r_eff * g.overlap); // contact radius a = sqrt(R* delta)
       const double kn     = 2.0 * p.effective_modulus() * root_a;
-      const double vn     = g.v_rel.dot(g.n);
+      const double vn     = tangent::dot<dim>(g.v_rel, g.n);
       const double c_n    = 2.0 * p.damping_ratio * std::sqrt(g.m_eff * kn);
       const double fn     = (2.0 / 3.0) * kn * g.overlap - c_n * vn; // 4/3 E* sqrt(R*) delta^{3/2}
       ContactForce<dim> out;
       out.fn      = fn;
-      out.f       = fn * g.n;
+      for (int k = 0; k < dim; ++k)
+        out.f[k] = fn * g.n[k];
       out.sliding = false;
       out.couple  = RotationTraits<dim>::zero();
       if constexpr (F::energy)
@@ -184,13 +186,13 @@ namespace fe2dem::micro
         {
           const double kt = 8.0 * p.effective_shear_modulus() * root_a;
           tangent::rotate_with_contact(h.ft, g.n, g.omega_i, g.omega_j, dt);
-          h.ft -= kt * dt * tangent::component(g.v_rel, g.n);
+          tangent::add_spring_increment(h.ft, g.v_rel, vn, g.n, kt * dt);
           double excess = 0.0;
           out.sliding   = cap(h.ft, p.friction * std::max(fn, 0.0), excess);
           if constexpr (F::energy)
             if (out.sliding && kt > 0.0)
               dissipation->friction += tangent::magnitude(h.ft) * excess / kt;
-          out.f += tangent::to_vector(h.ft, g.n);
+          tangent::add_to_force(out.f, h.ft, g.n);
         }
       if constexpr (F::rolling)
         {

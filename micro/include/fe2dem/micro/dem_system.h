@@ -148,6 +148,7 @@ namespace fe2dem::micro
 
     PairList             pairs_;
     std::vector<History> history_;
+    std::vector<uint32_t> touching_; ///< scratch: rows in contact during the force pass
     std::vector<Vec<dim>> s_ref_;   ///< reduced positions at the last rebuild
     Mat<dim>             H_ref_;    ///< cell at the last rebuild
     double               skin_ = 0, max_radius_ = 0;
