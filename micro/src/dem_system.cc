@@ -195,22 +195,31 @@ namespace fe2dem::micro
   template <class F>
   void DemSystem<dim, Law>::contact_pass()
   {
-    const std::size_t n      = p_.size();
-    Vec<dim> *const   force  = p_.force.data();
-    Rot<dim> *const   torque = p_.torque.data();
-    std::fill(p_.force.begin(), p_.force.end(), Vec<dim>::Zero());
-    if constexpr (F::rotation)
-      std::fill(p_.torque.begin(), p_.torque.end(), RotationTraits<dim>::zero());
-    (void)n;
+    const std::size_t n = p_.size();
 
     const auto            offsets = cell_.image_offsets();
     const Mat<dim>        L       = L_;
     const Rot<dim>        w_cell  = spin(L_);
-    const Vec<dim> *const x       = p_.x.data();
-    const Vec<dim> *const v       = p_.v.data();
-    const Rot<dim> *const omega   = p_.omega.data();
-    const double *const   radius  = p_.radius.data();
-    const double *const   inv_m   = p_.inv_mass.data();
+    // a packed copy of what the pass reads per particle (one cache line in 3D) and one accumulator
+    // line per particle: a contact touches 2-3 lines of particle j instead of 7 arrays
+    bodies_.resize(n);
+    accumulators_.assign(n, Accumulator{});
+    for (std::size_t i = 0; i < n; ++i)
+      {
+        Body &bi = bodies_[i];
+        for (int k = 0; k < dim; ++k)
+          bi.x[k] = p_.x[i][k], bi.v[k] = p_.v[i][k];
+        bi.radius = p_.radius[i], bi.inv_mass = p_.inv_mass[i];
+      }
+    if constexpr (F::rotation)
+      {
+        spins_.resize(n);
+        for (std::size_t i = 0; i < n; ++i)
+          spins_[i] = p_.omega[i] + w_cell;
+      }
+    const Body *const     body  = bodies_.data();
+    const Rot<dim> *const spins = spins_.data();
+    Accumulator *const    acc   = accumulators_.data();
     const uint32_t *const ci      = pairs_.i.data();
     const uint32_t *const cj      = pairs_.j.data();
     const uint8_t *const  image   = pairs_.image.data();
@@ -236,14 +245,14 @@ namespace fe2dem::micro
     for (std::size_t c = 0; c < n_pairs; ++c)
       {
         const uint32_t i = ci[c], j = cj[c];
-        const double *xi = x[i].data(), *xj = x[j].data(), *off = offsets[image[c]].data();
+        const double *xi = body[i].x, *xj = body[j].x, *off = offsets[image[c]].data();
         double        d2 = 0.0;
         for (int k = 0; k < dim; ++k)
           {
             const double lk = xj[k] - xi[k] + off[k];
             d2 += lk * lk;
           }
-        const double sumr    = radius[i] + radius[j];
+        const double sumr    = body[i].radius + body[j].radius;
         const bool   touches = d2 < sumr * sumr;
         touching[n_candidates] = static_cast<uint32_t>(c);
         n_candidates += touches;
@@ -264,7 +273,8 @@ namespace fe2dem::micro
           {
             const std::size_t c = touching[t0 + b];
             const uint32_t    i = ci[c], j = cj[c];
-            const double *xi = x[i].data(), *xj = x[j].data(), *off = offsets[image[c]].data();
+            const Body   &bi = body[i], &bj = body[j];
+            const double *xi = bi.x, *xj = bj.x, *off = offsets[image[c]].data();
             Vec<dim>     &l  = branch[b];
             double        d2 = 0.0;
             for (int k = 0; k < dim; ++k)
@@ -272,12 +282,12 @@ namespace fe2dem::micro
                 l[k] = xj[k] - xi[k] + off[k];
                 d2 += l[k] * l[k];
               }
-            const double          sumr = radius[i] + radius[j];
+            const double          sumr = bi.radius + bj.radius;
             const double          dist = std::sqrt(d2), inv_dist = 1.0 / dist;
             ContactGeometry<dim> &g    = geometry[b];
             g.overlap                  = sumr - dist;
             // relative velocity: fluctuations plus the affine part L l (DESIGN.md, micro/)
-            const double *vi = v[i].data(), *vj = v[j].data();
+            const double *vi = bi.v, *vj = bj.v;
             for (int a = 0; a < dim; ++a)
               {
                 g.n[a]    = l[a] * inv_dist;
@@ -288,12 +298,12 @@ namespace fe2dem::micro
               }
             // contact-point arms a_i + a_j = |l|: a rigid rotation of the pair gives no relative motion,
             // omega_j x (-a_j n) - omega_i x (a_i n) = -(a_i omega_i + a_j omega_j) x n
-            const double a_i = radius[i] - 0.5 * g.overlap, a_j = radius[j] - 0.5 * g.overlap;
+            const double a_i = bi.radius - 0.5 * g.overlap, a_j = bj.radius - 0.5 * g.overlap;
             arm_i[b] = a_i, arm_j[b] = a_j;
             if constexpr (F::rotation)
               {
-                g.omega_i = omega[i] + w_cell;
-                g.omega_j = omega[j] + w_cell;
+                g.omega_i = spins[i];
+                g.omega_j = spins[j];
                 if constexpr (dim == 3)
                   {
                     const double wx = a_i * g.omega_i[0] + a_j * g.omega_j[0];
@@ -312,8 +322,8 @@ namespace fe2dem::micro
               }
             else
               g.omega_i = g.omega_j = w_cell;
-            g.r_eff = radius[i] * radius[j] / sumr;
-            g.m_eff = 1.0 / (inv_m[i] + inv_m[j]);
+            g.r_eff = bi.radius * bj.radius / sumr;
+            g.m_eff = 1.0 / (bi.inv_mass + bj.inv_mass);
           }
         for (std::size_t b = 0; b < nb; ++b)
           result[b] = Law::template compute<dim, F>(geometry[b], law_, history[touching[t0 + b]], dt, &dissipation);
@@ -324,7 +334,7 @@ namespace fe2dem::micro
             const ContactForce<dim> &out = result[b];
             const Vec<dim>          &n   = geometry[b].n;
             const Vec<dim>          &l   = branch[b];
-            double *fi = force[i].data(), *fj = force[j].data();
+            double *fi = acc[i].f, *fj = acc[j].f;
             for (int k = 0; k < dim; ++k)
               {
                 fj[k] += out.f[k];
@@ -338,21 +348,22 @@ namespace fe2dem::micro
                     const double tx = n[1] * out.f[2] - n[2] * out.f[1];
                     const double ty = n[2] * out.f[0] - n[0] * out.f[2];
                     const double tz = n[0] * out.f[1] - n[1] * out.f[0];
-                    double *ti = torque[i].data(), *tj = torque[j].data();
+                    double *ti = acc[i].t, *tj = acc[j].t;
                     ti[0] -= a_i * tx, ti[1] -= a_i * ty, ti[2] -= a_i * tz;
                     tj[0] -= a_j * tx, tj[1] -= a_j * ty, tj[2] -= a_j * tz;
                   }
                 else
                   {
                     const double tq = n[0] * out.f[1] - n[1] * out.f[0];
-                    torque[i] -= a_i * tq;
-                    torque[j] -= a_j * tq;
+                    acc[i].t[0] -= a_i * tq;
+                    acc[j].t[0] -= a_j * tq;
                   }
                 if constexpr (F::rolling)
-                  {
-                    torque[j] += out.couple;
-                    torque[i] -= out.couple;
-                  }
+                  for (int k = 0; k < n_rot; ++k)
+                    {
+                      acc[j].t[k] += rot_component(out.couple, k);
+                      acc[i].t[k] -= rot_component(out.couple, k);
+                    }
               }
             // Love-Weber stress, tension positive: sigma = -(1/V) sum_c f_c (x) l_c with f_c the force
             // on j and l_c = x_j - x_i (lecture week 7; paper eq. 11)
@@ -363,6 +374,14 @@ namespace fe2dem::micro
           }
       }
     n_touch = n_candidates;
+    for (std::size_t i = 0; i < n; ++i)
+      {
+        for (int k = 0; k < dim; ++k)
+          p_.force[i][k] = acc[i].f[k];
+        if constexpr (F::rotation)
+          for (int k = 0; k < n_rot; ++k)
+            rot_component(p_.torque[i], k) = acc[i].t[k];
+      }
     Mat<dim> sigma_sum;
     for (int a = 0; a < dim; ++a)
       for (int b = 0; b < dim; ++b)

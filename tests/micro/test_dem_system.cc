@@ -261,7 +261,10 @@ namespace
         fixed.step(H1);
       }
     s.compute_forces(), fixed.compute_forces(); // stresses at the final angle
-    EXPECT_GT(std::abs(fixed.stress()(0, 1)), 1e-2 * fixed.diagnostics().pressure) << "no shear stress to rotate";
+    std::size_t with_spring = 0; // the rotation must carry tangential springs
+    for (const auto &h : fixed.histories())
+      with_spring += squared_norm(h.ft) > 0.0;
+    EXPECT_GT(with_spring, fixed.n_touching() / 2) << "no tangential springs to rotate";
     const Mat<dim> Q        = (W * angle).exp();
     const Mat<dim> expected = Q * fixed.stress() * Q.transpose();
     return (s.stress() - expected).norm() / expected.norm();

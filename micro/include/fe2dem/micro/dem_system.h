@@ -149,6 +149,19 @@ namespace fe2dem::micro
     PairList             pairs_;
     std::vector<History> history_;
     std::vector<uint32_t> touching_; ///< scratch: rows in contact during the force pass
+    static constexpr int n_rot = dim == 3 ? 3 : 1;
+    /// Packed per-particle view read by the force pass (64 bytes in 3D).
+    struct Body
+    {
+      double x[dim], radius, v[dim], inv_mass;
+    };
+    struct Accumulator
+    {
+      double f[dim] = {}, t[n_rot] = {};
+    };
+    std::vector<Body>        bodies_;
+    std::vector<Accumulator> accumulators_;
+    std::vector<Rot<dim>>    spins_; ///< omega~ + cell spin
     std::vector<Vec<dim>> s_ref_;   ///< reduced positions at the last rebuild
     Mat<dim>             H_ref_;    ///< cell at the last rebuild
     double               skin_ = 0, max_radius_ = 0;

@@ -39,6 +39,12 @@ namespace fe2dem::micro
   /// r x f (2D: the e_z component).
   inline double cross(const Vec<2> &r, const Vec<2> &f) { return r.x() * f.y() - r.y() * f.x(); }
 
+  /// Component k of an angular quantity (2D: the scalar itself).
+  inline double &rot_component(double &a, int) { return a; }
+  inline double  rot_component(const double &a, int) { return a; }
+  inline double &rot_component(Eigen::Vector3d &a, int k) { return a[k]; }
+  inline double  rot_component(const Eigen::Vector3d &a, int k) { return a[k]; }
+
   inline double squared_norm(double a) { return a * a; }
   inline double squared_norm(const Vec<3> &a) { return a.squaredNorm(); }
   inline double dot_rot(double a, double b) { return a * b; }
