@@ -30,28 +30,29 @@ fi
 [ -f floor/floor ] || g++ -O3 -march=native -fopenmp -o floor/floor floor/floor.cpp
 
 results="$work/results.jsonl"; : > "$results"
-ours() {  # N TILE STEPS [extra options]
+run_fe2dem() {  # N TILE STEPS [extra options]
   OMP_NUM_THREADS=1 "$root/build/bin/fe2dem-bench-dem" --n "$1" --tile "$2" --steps "$3" "${@:4}" --json |
     python3 -c "import sys,json; d=json.load(sys.stdin); d['tool']='fe2dem'; print(json.dumps(d))" >> "$results"
 }
-lmp() {   # N STEPS
+run_lammps() {   # N STEPS (not "lmp": that would shadow the LAMMPS binary)
   (cd lammps && OMP_NUM_THREADS=1 lmp -in in.shear -var N "$1" -var NSTEPS "$2" -var TAG cmp \
      -log ../logs/lmp_cmp_$1.log > ../logs/lmp_cmp_$1.out 2>&1)
   python3 lammps/parse_lmp.py logs/lmp_cmp_$1.log "$1" 1 cmp logs | sed -n 's/^SHEAR //p' >> "$results"
 }
-yd() {    # N STEPS
+run_yade() {   # N STEPS
   (cd yade && OMP_NUM_THREADS=1 yade -j1 -n -x rve_peri.py shear "$1" cundall "$2" cmp > ../logs/yade_cmp_$1.log 2>&1)
   sed -n 's/^SHEAR //p' logs/yade_cmp_$1.log >> "$results"
 }
-flr() {   # N STEPS
+run_floor() {   # N STEPS
   OMP_NUM_THREADS=1 floor/floor logs/lmp_state_$1.dump 1 "$2" 5 | grep 'kernel=full+int' |
     python3 -c "import sys,re; l=sys.stdin.read(); g=lambda k: float(re.search(k+r'=(\S+)', l).group(1)); import json; print(json.dumps(dict(tool='floor', N=int(g('N')), contact_steps_per_s=g('contact_steps_per_s'), particle_steps_per_s=g('particle_steps_per_s'))))" >> "$results"
 }
+q=${FE2DEM_COMPARE_STEPS_DIVISOR:-1}   # > 1 for a quick trial of the script itself
 echo "timing (single core): fe2dem, LAMMPS, YADE, floor ..."
 # fe2dem shears the very packing LAMMPS compacted (same contacts), then its own compaction for scaling
-ours 1000 1 20000 --lammps-dump logs/lmp_state_1000.dump; lmp 1000 20000; yd 1000 20000; flr 1000 4000
-ours 8000 1 20000 --lammps-dump logs/lmp_state_8000.dump; lmp 8000 20000; yd 8000 5000; flr 8000 1000
-ours 1000 1 4000; ours 1000 4 2000
+run_fe2dem 1000 1 $((20000 / q)) --lammps-dump logs/lmp_state_1000.dump; run_lammps 1000 $((20000 / q)); run_yade 1000 $((20000 / q)); run_floor 1000 $((4000 / q))
+run_fe2dem 8000 1 $((20000 / q)) --lammps-dump logs/lmp_state_8000.dump; run_lammps 8000 $((20000 / q)); run_yade 8000 $((5000 / q)); run_floor 8000 $((1000 / q))
+run_fe2dem 1000 1 $((4000 / q)); run_fe2dem 1000 4 $((2000 / q))
 python3 - "$results" <<'PY'
 import json, sys
 rows = [json.loads(l) for l in open(sys.argv[1])]

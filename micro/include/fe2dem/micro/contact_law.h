@@ -162,6 +162,44 @@ namespace fe2dem::micro
     return false;
   }
 
+  /// The parts a law composes (DESIGN.md: normal, tangential and rolling parts compose inside a law).
+  namespace parts
+  {
+    /// f = (f_el - c_n vn) n with the viscous normal dashpot c_n = 2 beta sqrt(m* k_n); vn = v_rel . n.
+    template <int dim, class F>
+    ContactForce<dim> normal_force(const ContactGeometry<dim> &g, double f_elastic, double kn, double beta, double vn,
+                                   double dt, ContactDissipation *dissipation)
+    {
+      const double      c_n = 2.0 * beta * std::sqrt(g.m_eff * kn);
+      const double      fn  = f_elastic - c_n * vn;
+      ContactForce<dim> out;
+      out.fn = fn;
+      for (int k = 0; k < dim; ++k)
+        out.f[k] = fn * g.n[k];
+      out.sliding = false;
+      out.couple  = RotationTraits<dim>::zero();
+      if constexpr (F::energy)
+        dissipation->dashpot += c_n * vn * vn * dt;
+      return out;
+    }
+
+    /// Incremental tangential spring with Coulomb friction (Cundall & Strack 1979; paper eqs. 46-47):
+    /// f_t <- R f_t - k_t v_t dt, |f_t| <= mu max(f_n, 0), the history carried with the contact plane.
+    template <int dim, class F>
+    void coulomb_spring(ContactForce<dim> &out, Tangent<dim> &ft, const ContactGeometry<dim> &g, double vn, double kt,
+                        double mu, double dt, ContactDissipation *dissipation)
+    {
+      tangent::rotate_with_contact(ft, g.n, g.omega_i, g.omega_j, dt);
+      tangent::add_spring_increment(ft, g.v_rel, vn, g.n, kt * dt);
+      double excess = 0.0;
+      out.sliding   = cap(ft, mu * std::max(out.fn, 0.0), excess);
+      if constexpr (F::energy)
+        if (out.sliding && kt > 0.0)
+          dissipation->friction += tangent::magnitude(ft) * excess / kt; // |f_t| times the slip
+      tangent::add_to_force(out.f, ft, g.n);
+    }
+  } // namespace parts
+
   /// Elastic-plastic spring-dashpot rolling resistance (Ai, Chen, Rotter & Ooi, Powder Technol. 206
   /// (2011) 269, model C without its damper): M_r -= k_r dtheta_r, |M_r| <= mu_r R* f_n, with
   /// k_r = 2.25 k_n mu_r^2 R*^2 (their eq. 14) unless set.

@@ -65,31 +65,13 @@ namespace fe2dem::micro
     static ContactForce<dim> compute(const ContactGeometry<dim> &g, const Parameters &p, History<dim> &h,
                                      double dt, ContactDissipation *dissipation)
     {
-      const double vn       = tangent::dot<dim>(g.v_rel, g.n); // = -d(delta)/dt
-      const double c_n      = 2.0 * p.damping_ratio * std::sqrt(g.m_eff * p.kn);
-      const double fn       = p.kn * g.overlap - c_n * vn;
-      ContactForce<dim> out;
-      out.fn      = fn;
-      for (int k = 0; k < dim; ++k)
-        out.f[k] = fn * g.n[k];
-      out.sliding = false;
-      out.couple  = RotationTraits<dim>::zero();
-      if constexpr (F::energy)
-        dissipation->dashpot += c_n * vn * vn * dt;
+      const double      vn  = tangent::dot<dim>(g.v_rel, g.n); // = -d(delta)/dt
+      ContactForce<dim> out = parts::normal_force<dim, F>(g, p.kn * g.overlap, p.kn, p.damping_ratio, vn, dt, dissipation);
       if constexpr (F::tangential)
-        {
-          tangent::rotate_with_contact(h.ft, g.n, g.omega_i, g.omega_j, dt);
-          tangent::add_spring_increment(h.ft, g.v_rel, vn, g.n, p.kt * dt);
-          double excess = 0.0;
-          out.sliding   = cap(h.ft, p.friction * std::max(fn, 0.0), excess);
-          if constexpr (F::energy)
-            if (out.sliding)
-              dissipation->friction += tangent::magnitude(h.ft) * excess / p.kt;
-          tangent::add_to_force(out.f, h.ft, g.n);
-        }
+        parts::coulomb_spring<dim, F>(out, h.ft, g, vn, p.kt, p.friction, dt, dissipation);
       if constexpr (F::rolling)
         {
-          p.rolling.apply<dim, F::energy>(h.moment, g, p.kn, fn, dt, dissipation);
+          p.rolling.apply<dim, F::energy>(h.moment, g, p.kn, out.fn, dt, dissipation);
           out.couple = h.moment;
         }
       return out;
@@ -171,32 +153,16 @@ namespace fe2dem::micro
     {
       const double root_a = std::sqrt(g.r_eff * g.overlap); // contact radius a = sqrt(R* delta)
       const double kn     = 2.0 * p.effective_modulus() * root_a;
-      const double vn     = tangent::dot<dim>(g.v_rel, g.n);
-      const double c_n    = 2.0 * p.damping_ratio * std::sqrt(g.m_eff * kn);
-      const double fn     = (2.0 / 3.0) * kn * g.overlap - c_n * vn; // 4/3 E* sqrt(R*) delta^{3/2}
-      ContactForce<dim> out;
-      out.fn      = fn;
-      for (int k = 0; k < dim; ++k)
-        out.f[k] = fn * g.n[k];
-      out.sliding = false;
-      out.couple  = RotationTraits<dim>::zero();
-      if constexpr (F::energy)
-        dissipation->dashpot += c_n * vn * vn * dt;
+      const double      vn  = tangent::dot<dim>(g.v_rel, g.n);
+      // 4/3 E* sqrt(R*) delta^{3/2} = 2/3 k_n(delta) delta
+      ContactForce<dim> out =
+        parts::normal_force<dim, F>(g, (2.0 / 3.0) * kn * g.overlap, kn, p.damping_ratio, vn, dt, dissipation);
       if constexpr (F::tangential)
-        {
-          const double kt = 8.0 * p.effective_shear_modulus() * root_a;
-          tangent::rotate_with_contact(h.ft, g.n, g.omega_i, g.omega_j, dt);
-          tangent::add_spring_increment(h.ft, g.v_rel, vn, g.n, kt * dt);
-          double excess = 0.0;
-          out.sliding   = cap(h.ft, p.friction * std::max(fn, 0.0), excess);
-          if constexpr (F::energy)
-            if (out.sliding && kt > 0.0)
-              dissipation->friction += tangent::magnitude(h.ft) * excess / kt;
-          tangent::add_to_force(out.f, h.ft, g.n);
-        }
+        parts::coulomb_spring<dim, F>(out, h.ft, g, vn, 8.0 * p.effective_shear_modulus() * root_a, p.friction, dt,
+                                      dissipation);
       if constexpr (F::rolling)
         {
-          p.rolling.apply<dim, F::energy>(h.moment, g, kn, fn, dt, dissipation);
+          p.rolling.apply<dim, F::energy>(h.moment, g, kn, out.fn, dt, dissipation);
           out.couple = h.moment;
         }
       return out;
