@@ -1,0 +1,92 @@
+// The text packing format: round trip, and every rejection names the line and the reason.
+#include <fe2dem/micro/packing_file.h>
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+using namespace fe2dem::micro;
+
+namespace
+{
+  std::string write_text(const std::string &name, const std::string &text)
+  {
+    const std::string path = ::testing::TempDir() + name;
+    std::ofstream(path) << text;
+    return path;
+  }
+
+  /// The InputError message of reading the text as a 3D packing.
+  std::string rejection(const std::string &text)
+  {
+    const std::string path = write_text("bad_packing.txt", text);
+    try
+      {
+        read_packing<3>(path);
+      }
+    catch (const InputError &e)
+      {
+        return e.what();
+      }
+    return "accepted";
+  }
+
+  const std::string header = "fe2dem packing 1\ndim 3\ncell\n0.01 0 0\n0 0.01 0\n0 0 0.01\n";
+} // namespace
+
+TEST(PackingFile, RoundTripInAShearedCell)
+{
+  Packing<3> gas = lattice_gas<3>(64, 0.9e-3, 1.1e-3, 0.2, 3);
+  Mat<3>     F   = Mat<3>::Identity();
+  F(0, 1)        = 0.7;
+  PeriodicCell<3> sheared(F * gas.cell.matrix());
+  for (auto &x : gas.x)
+    x = F * x; // affine map keeps the particles inside and apart
+  gas.cell = sheared;
+  const std::string path = ::testing::TempDir() + "packing3.txt";
+  write_packing(path, gas);
+  const Packing<3> back = read_packing<3>(path);
+  ASSERT_EQ(back.x.size(), gas.x.size());
+  EXPECT_EQ(back.cell.matrix(), gas.cell.matrix()); // 17 digits: bit for bit
+  for (std::size_t i = 0; i < gas.x.size(); ++i)
+    {
+      EXPECT_EQ(back.x[i], gas.x[i]);
+      EXPECT_EQ(back.radius[i], gas.radius[i]);
+    }
+}
+
+TEST(PackingFile, RoundTrip2D)
+{
+  const Packing<2>  gas  = lattice_gas<2>(30, 0.9e-3, 1.1e-3, 0.3, 4, 2e-3);
+  const std::string path = ::testing::TempDir() + "packing2.txt";
+  write_packing(path, gas);
+  EXPECT_EQ(read_packing<2>(path).x.size(), 30u);
+  std::ifstream     in(path);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(rejection(text).find("the file is 2D, the run is 3D"), std::string::npos);
+}
+
+TEST(PackingFile, RejectionsNameTheLineAndTheReason)
+{
+  EXPECT_NE(rejection("fe2dem packing 2\n").find(":1: format version 2"), std::string::npos);
+  EXPECT_NE(rejection("hello\n").find(":1: expected the header"), std::string::npos);
+  EXPECT_NE(rejection(header + "particles 1\n0.005 0.005 0.005 -0.001\n").find(":8: radius -0.001 is not positive"),
+            std::string::npos);
+  EXPECT_NE(rejection(header + "particles 1\n0.005 0.005 0.001\n").find(":8: a particle line needs 4 columns"),
+            std::string::npos);
+  EXPECT_NE(rejection(header + "particles 1\n0.005 0.015 0.005 0.001\n").find(":8: particle outside the cell"),
+            std::string::npos);
+  EXPECT_NE(rejection(header + "particles 1\n0.005 zero 0.005 0.001\n").find(":8: 'zero' is not a finite number"),
+            std::string::npos);
+  EXPECT_NE(rejection(header + "# comment\nparticles 2\n0.005 0.005 0.005 0.001\n0.0065 0.005 0.005 0.001\n")
+              .find(":10: particles on lines 9 and 10 overlap by 1 R*"),
+            std::string::npos);
+  // across the periodic boundary too
+  EXPECT_NE(rejection(header + "particles 2\n0.0005 0.005 0.005 0.001\n0.0095 0.005 0.005 0.001\n").find("overlap"),
+            std::string::npos);
+  EXPECT_NE(rejection(header + "particles 3\n0.005 0.005 0.005 0.001\n").find("file ends after 1 of 3"),
+            std::string::npos);
+  EXPECT_EQ(rejection(header + "particles 2\n0.005 0.005 0.005 0.001\n0.00701 0.005 0.005 0.001\n"), "accepted");
+  EXPECT_NE(rejection("fe2dem packing 1\ndim 3\ncell\n0.01 0 0\n0 0.01 0\n0 0 -0.01\n").find(":6: periodic cell"),
+            std::string::npos);
+}
