@@ -13,3 +13,9 @@ target_link_libraries(fe2dem_micro PUBLIC Eigen3::Eigen fe2dem_flags)
 # ParameterHandler declare/parse of the micro/ parameter aggregates (deal.II base only, no FE header).
 add_library(fe2dem_micro_prm src/parameters.cc)
 target_link_libraries(fe2dem_micro_prm PUBLIC fe2dem_micro fe2dem_dealii)
+
+# HDF5 state files (the Open MPI build of HDF5, used serially here).
+add_library(fe2dem_micro_state src/state_file.cc)
+target_include_directories(fe2dem_micro_state SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
+target_compile_definitions(fe2dem_micro_state PRIVATE ${HDF5_DEFINITIONS})
+target_link_libraries(fe2dem_micro_state PUBLIC fe2dem_micro PRIVATE ${HDF5_LIBRARIES} MPI::MPI_CXX)

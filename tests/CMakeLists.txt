@@ -3,6 +3,7 @@ add_executable(fe2dem-test-micro
   micro/test_periodic_cell.cc
   micro/test_contact_laws.cc
   micro/test_dem_system.cc
-  micro/test_packing_file.cc)
-target_link_libraries(fe2dem-test-micro PRIVATE fe2dem_micro GTest::gtest GTest::gtest_main)
+  micro/test_packing_file.cc
+  micro/test_state_file.cc)
+target_link_libraries(fe2dem-test-micro PRIVATE fe2dem_micro fe2dem_micro_state GTest::gtest GTest::gtest_main)
 gtest_discover_tests(fe2dem-test-micro DISCOVERY_MODE PRE_TEST)

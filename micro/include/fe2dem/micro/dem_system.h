@@ -133,6 +133,32 @@ namespace fe2dem::micro
     /// Forces a Verlet-list rebuild (wrap, spatial re-sort, pair search, history merge).
     void rebuild_neighbor_list();
 
+    /// Visits every member that defines the state (for save/load; see state_file.h): visitor(name, member).
+    /// Scratch buffers are rebuilt by every force pass and are not part of the state.
+    template <class Visitor>
+    void visit_state(Visitor &&visit)
+    {
+      Mat<dim> H0 = cell_.reference_matrix(), F = cell_.deformation(), H = cell_.matrix();
+      visit("cell/reference", H0);
+      visit("cell/deformation", F);
+      visit("cell/matrix", H);
+      cell_.restore(H0, F, H);
+      visit("particles/s", p_.s), visit("particles/x", p_.x), visit("particles/v", p_.v);
+      visit("particles/omega", p_.omega), visit("particles/force", p_.force), visit("particles/torque", p_.torque);
+      visit("particles/radius", p_.radius), visit("particles/mass", p_.mass), visit("particles/inv_mass", p_.inv_mass);
+      visit("particles/inv_inertia", p_.inv_inertia), visit("particles/id", p_.id);
+      visit("law", law_), visit("integration", integration_);
+      visit("contacts/i", pairs_.i), visit("contacts/j", pairs_.j), visit("contacts/image", pairs_.image);
+      visit("contacts/history", history_);
+      visit("verlet/s_ref", s_ref_), visit("verlet/H_ref", H_ref_), visit("verlet/skin", skin_);
+      visit("verlet/max_radius", max_radius_), visit("verlet/max_displacement_sq", max_displacement_sq_);
+      visit("step/L", L_), visit("step/stress_contact", stress_contact_), visit("step/stress_kinetic", stress_kinetic_);
+      visit("step/n_touching", n_touching_), visit("step/n_sliding", n_sliding_), visit("step/time", time_);
+      visit("step/steps", steps_), visit("step/n_rebuilds", n_rebuilds_), visit("energy", energy_);
+      visit("step/kinetic_energy", kinetic_energy_), visit("step/forces_current", forces_current_);
+      visit("step/energy_started", energy_started_);
+    }
+
   private:
     template <class F>
     void contact_pass();

@@ -57,6 +57,14 @@ namespace fe2dem::micro
     /// Sets H directly (servo control: H' = (I + eps_dot dt) H, lecture), F = H H0^{-1}.
     void set_matrix(const Mat<dim> &H);
 
+    /// Restores a saved cell exactly (reference, deformation and matrix as they were).
+    void restore(const Mat<dim> &reference, const Mat<dim> &deformation, const Mat<dim> &H)
+    {
+      reset_reference(reference);
+      set_matrix(H);
+      F_ = deformation;
+    }
+
     const Mat<dim> &matrix() const { return H_; }
     const Mat<dim> &inverse() const { return H_inv_; }
     const Mat<dim> &reference_matrix() const { return H0_; }

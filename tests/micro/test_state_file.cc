@@ -1,0 +1,86 @@
+// HDF5 state: continuing after save and load is bitwise identical to never having stopped.
+#include "test_helpers.h"
+
+#include <fe2dem/micro/state_file.h>
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <fstream>
+
+using namespace fe2dem::micro;
+using namespace fe2dem::micro::testing;
+
+namespace
+{
+  template <int dim>
+  void shear(DemSystem<dim, LinearSpringDashpot> &s, const Mat<dim> &H0, int from, int to)
+  {
+    for (int k = from; k < to; ++k)
+      {
+        Mat<dim> F = Mat<dim>::Identity();
+        F(0, 1)    = 1e-5 * k;
+        s.step(F * H0);
+      }
+  }
+
+  template <int dim>
+  void check_restart(uint64_t seed)
+  {
+    auto           run = dense_packing<dim>(200, 1e5, 0.5, seed, true, 0.1);
+    const Mat<dim> H0  = run.cell().matrix();
+    shear(run, H0, 1, 1500); // tangential springs, sliding contacts, rebuilds
+    const std::string path = ::testing::TempDir() + "state_" + std::to_string(dim) + ".h5";
+    save_state(path, run);
+
+    Packing<dim> other = lattice_gas<dim>(10, 0.9e-3, 1.1e-3, 0.05, 99, dim == 2 ? 2e-3 : 1.0);
+    DemSystem<dim, LinearSpringDashpot> restarted(other.cell, other.x, other.radius, run.law_parameters(),
+                                                  run.integration_parameters());
+    load_state(path, restarted);
+    shear(run, H0, 1500, 3000);
+    shear(restarted, H0, 1500, 3000);
+    ASSERT_EQ(restarted.n_particles(), run.n_particles());
+    EXPECT_EQ(restarted.step_count(), run.step_count());
+    EXPECT_EQ(restarted.n_rebuilds(), run.n_rebuilds());
+    for (std::size_t i = 0; i < run.n_particles(); ++i)
+      {
+        ASSERT_EQ(restarted.particles().x[i], run.particles().x[i]) << "particle " << i;
+        ASSERT_EQ(restarted.particles().v[i], run.particles().v[i]) << "particle " << i;
+      }
+    EXPECT_EQ(restarted.stress(), run.stress());
+    EXPECT_EQ(restarted.energy_balance().friction, run.energy_balance().friction);
+    std::remove(path.c_str());
+  }
+} // namespace
+
+TEST(StateFile, RestartIsBitwiseIdentical2D) { check_restart<2>(31); }
+TEST(StateFile, RestartIsBitwiseIdentical3D) { check_restart<3>(32); }
+
+TEST(StateFile, WrongOrDamagedFilesAreRejected)
+{
+  auto              s    = dense_packing<2>(50, 1e5, 0.5, 3);
+  const std::string path = ::testing::TempDir() + "state_2d.h5";
+  save_state(path, s);
+  DemSystem<2, HertzMindlin> other_law(s.cell(), s.particles().x, s.particles().radius, HertzMindlin::Parameters{},
+                                       integration(1e-7, 2e-3));
+  try
+    {
+      load_state(path, other_law);
+      FAIL();
+    }
+  catch (const InputError &e)
+    {
+      EXPECT_NE(std::string(e.what()).find("is not a 2D 'hertz mindlin' system"), std::string::npos) << e.what();
+    }
+  std::ofstream(path, std::ios::trunc) << "not hdf5";
+  try
+    {
+      load_state(path, s);
+      FAIL();
+    }
+  catch (const InputError &e)
+    {
+      EXPECT_NE(std::string(e.what()).find("cannot open the file"), std::string::npos) << e.what();
+    }
+  std::remove(path.c_str());
+}
