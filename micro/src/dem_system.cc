@@ -712,8 +712,7 @@ namespace fe2dem::micro
     kinetic_energy_ = 0.0;
   }
 
-  template class DemSystem<2, LinearSpringDashpot>;
-  template class DemSystem<3, LinearSpringDashpot>;
-  template class DemSystem<2, HertzMindlin>;
-  template class DemSystem<3, HertzMindlin>;
+#define FE2DEM_INSTANTIATE(dim, Law) template class DemSystem<dim, Law>;
+  FE2DEM_FOR_EACH_SYSTEM(FE2DEM_INSTANTIATE)
+#undef FE2DEM_INSTANTIATE
 } // namespace fe2dem::micro

@@ -240,9 +240,6 @@ namespace fe2dem::micro
 #define FE2DEM_INSTANTIATE(dim, Law)                                                                               \
   template CompactionReport compress_isotropic<dim, Law>(DemSystem<dim, Law> &, const CompactionParameters &);      \
   template unsigned long    relax<dim, Law>(DemSystem<dim, Law> &, double, unsigned long, unsigned);
-  FE2DEM_INSTANTIATE(2, LinearSpringDashpot)
-  FE2DEM_INSTANTIATE(3, LinearSpringDashpot)
-  FE2DEM_INSTANTIATE(2, HertzMindlin)
-  FE2DEM_INSTANTIATE(3, HertzMindlin)
+  FE2DEM_FOR_EACH_SYSTEM(FE2DEM_INSTANTIATE)
 #undef FE2DEM_INSTANTIATE
 } // namespace fe2dem::micro

@@ -99,37 +99,22 @@ namespace fe2dem::micro
     };
 
     /// Element type and width of a member: numbers are stored as numbers, plain structs as bytes.
-    template <class T>
+    template <class T, class = void>
     struct Layout
     {
-      using element                    = uint8_t;
-      static constexpr hsize_t width   = sizeof(T);
+      using element                  = uint8_t;
+      static constexpr hsize_t width = sizeof(T);
       static const element    *data(const T &t) { return reinterpret_cast<const element *>(&t); }
       static element          *data(T &t) { return reinterpret_cast<element *>(&t); }
     };
-    template <>
-    struct Layout<double>
+    template <class T>
+    struct Layout<T, std::enable_if_t<std::is_same_v<T, double> || std::is_same_v<T, uint32_t> ||
+                                      std::is_same_v<T, uint8_t>>>
     {
-      using element                  = double;
+      using element                  = T;
       static constexpr hsize_t width = 1;
-      static const double     *data(const double &t) { return &t; }
-      static double           *data(double &t) { return &t; }
-    };
-    template <>
-    struct Layout<uint32_t>
-    {
-      using element                  = uint32_t;
-      static constexpr hsize_t width = 1;
-      static const uint32_t   *data(const uint32_t &t) { return &t; }
-      static uint32_t         *data(uint32_t &t) { return &t; }
-    };
-    template <>
-    struct Layout<uint8_t>
-    {
-      using element                  = uint8_t;
-      static constexpr hsize_t width = 1;
-      static const uint8_t    *data(const uint8_t &t) { return &t; }
-      static uint8_t          *data(uint8_t &t) { return &t; }
+      static const T          *data(const T &t) { return &t; }
+      static T                *data(T &t) { return &t; }
     };
     template <int rows, int cols>
     struct Layout<Eigen::Matrix<double, rows, cols>>
@@ -232,9 +217,6 @@ namespace fe2dem::micro
 #define FE2DEM_INSTANTIATE(dim, Law)                                                                               \
   template void save_state<dim, Law>(const std::string &, const DemSystem<dim, Law> &);                             \
   template void load_state<dim, Law>(const std::string &, DemSystem<dim, Law> &);
-  FE2DEM_INSTANTIATE(2, LinearSpringDashpot)
-  FE2DEM_INSTANTIATE(3, LinearSpringDashpot)
-  FE2DEM_INSTANTIATE(2, HertzMindlin)
-  FE2DEM_INSTANTIATE(3, HertzMindlin)
+  FE2DEM_FOR_EACH_SYSTEM(FE2DEM_INSTANTIATE)
 #undef FE2DEM_INSTANTIATE
 } // namespace fe2dem::micro

@@ -205,6 +205,10 @@ namespace fe2dem::micro
     bool          energy_started_ = false;
   };
 
+  /// Calls MACRO(dim, Law) for every instantiated system: dim 2 and 3 times every law of ContactLaws.
+#define FE2DEM_FOR_EACH_SYSTEM(MACRO)                                                                              \
+  MACRO(2, LinearSpringDashpot) MACRO(3, LinearSpringDashpot) MACRO(2, HertzMindlin) MACRO(3, HertzMindlin)
+
   /// H(t) = exp(L t) H0: the cell path of a constant velocity gradient, evaluated, never accumulated.
   template <int dim>
   Mat<dim> constant_velocity_gradient_path(const Mat<dim> &L, double t, const Mat<dim> &H0);
