@@ -6,7 +6,8 @@ add_library(fe2dem_micro
   src/packing.cc
   src/contact_laws.cc
   src/output.cc
-  src/packing_file.cc)
+  src/packing_file.cc
+  src/mixed_loading.cc)
 target_include_directories(fe2dem_micro PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(fe2dem_micro PUBLIC Eigen3::Eigen fe2dem_flags)
 

@@ -1,3 +1,4 @@
+#include <fe2dem/micro/mixed_loading.h>
 #include <fe2dem/micro/packing.h>
 
 #include <algorithm>
@@ -162,17 +163,6 @@ namespace fe2dem::micro
     p.cell = PeriodicCell<3>((hi - lo) * Mat<3>::Identity());
     return p;
   }
-
-  namespace
-  {
-    /// Voigt bulk modulus of a contact network of linear springs k at coordination Z:
-    /// K = Z phi k / (6 pi R) in 3D, Z phi k / (2 pi t) in 2D (affine contact displacements).
-    template <int dim>
-    double voigt_bulk_modulus(double z, double phi, double k, double r, double thickness)
-    {
-      return dim == 3 ? z * phi * k / (6.0 * M_PI * r) : z * phi * k / (2.0 * M_PI * thickness);
-    }
-  } // namespace
 
   template <int dim, class Law>
   CompactionReport compress_isotropic(DemSystem<dim, Law> &system, const CompactionParameters &prm)
