@@ -168,24 +168,15 @@ namespace fe2dem::micro
   CompactionReport compress_isotropic(DemSystem<dim, Law> &system, const CompactionParameters &prm)
   {
     require(prm.target_pressure > 0.0, "target pressure", prm.target_pressure, "> 0 Pa");
-    const auto  &particles = system.particles();
-    const double r_mean =
-      std::accumulate(particles.radius.begin(), particles.radius.end(), 0.0) / particles.size();
-    const double k = Law::normal_stiffness(system.law_parameters(), 0.5 * r_mean, 0.01 * r_mean);
-    const double modulus =
-      voigt_bulk_modulus<dim>(2.0 * dim, 0.6, k, r_mean, system.integration_parameters().thickness);
-    const double dt  = system.time_step();
-    const double tau = prm.response_steps * dt;
-
+    MixedLoading<dim> loading     = MixedLoading<dim>::isotropic(prm.target_pressure);
+    loading.response_steps        = prm.response_steps;
+    loading.max_strain_per_step   = prm.max_strain_per_step;
+    ServoState<dim>  servo;
     CompactionReport report;
     for (; report.steps < prm.max_steps; ++report.steps)
       {
-        system.compute_forces();
-        const double p = -system.stress().trace() / dim;
-        double       rate = (p - prm.target_pressure) / (modulus * tau);
-        rate = std::clamp(rate, -prm.max_strain_per_step / dt, prm.max_strain_per_step / dt);
-        const Mat<dim> H = system.cell().matrix();
-        system.advance(H + rate * dt * H);
+        const Mat<dim> H_next = mixed_control_step(system, loading, servo);
+        system.advance(H_next);
         if (report.steps % prm.check_every == 0)
           {
             const auto d = system.diagnostics();

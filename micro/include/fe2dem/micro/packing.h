@@ -67,11 +67,9 @@ namespace fe2dem::micro
     double        pressure = 0, packing_fraction = 0, coordination = 0, unbalanced = 0;
   };
 
-  /// Isotropic compaction of the periodic cell to the target pressure by servo control of the cell
-  /// (lecture, "Strain and stress-control": a' = (I + eps_dot dt) a), proportional form
-  /// eps_dot = (p - p_target) / (K tau), |eps_dot dt| capped, K the Voigt bulk modulus of the contact
-  /// network; stops when the pressure is within tolerance and the unbalanced-force ratio is below its
-  /// tolerance.
+  /// Isotropic compaction of the periodic cell to the target pressure by the servo of mixed_loading.h
+  /// (every normal stress controlled, no shear); stops when the pressure is within tolerance and the
+  /// unbalanced-force ratio is below its tolerance.
   template <int dim, class Law>
   CompactionReport compress_isotropic(DemSystem<dim, Law> &system, const CompactionParameters &parameters);
 
