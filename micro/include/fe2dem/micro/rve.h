@@ -1,0 +1,61 @@
+// The RVE as the coupling sees it: a value type (copying clones it, no globals) that answers a
+// target macro strain from its last committed state, and commits or rolls back that trial.
+#pragma once
+
+#include <fe2dem/micro/dem_system.h>
+
+#include <string>
+
+namespace fe2dem::micro
+{
+  struct RveParameters
+  {
+    unsigned long loading_steps          = 2000;  ///< DEM steps from the committed to the target strain
+    double        unbalanced_tolerance   = 1e-2;  ///< relaxation ends below this unbalanced-force ratio ...
+    double        kinetic_ratio_tolerance = 1e-4; ///< ... and kinetic / elastic energy below this
+    unsigned long max_relaxation_steps   = 20000; ///< relaxation cap
+    unsigned      check_every            = 50;
+
+    void validate() const;
+  };
+
+  enum class RveStatus
+  {
+    converged,       ///< quasi-static criteria met
+    step_cap_reached, ///< the relaxation cap came first: the stress is reported with this flag
+    failed           ///< the simulation could not go on (message says why); no stress is reported
+  };
+
+  template <int dim>
+  struct RveResponse
+  {
+    Mat<dim>         stress = Mat<dim>::Zero(); ///< tension positive; zero when failed
+    Diagnostics<dim> diagnostics;
+    RveStatus        status = RveStatus::failed;
+    unsigned long    steps  = 0; ///< DEM steps used (loading + relaxation)
+    std::string      message;
+  };
+
+  template <int dim, class Law>
+  class Rve
+  {
+  public:
+    /// A prepared system; its current cell is the reference (zero strain).
+    Rve(const DemSystem<dim, Law> &prepared, const RveParameters &parameters);
+
+    /// Drives the cell from the committed state to F = I + strain (small-strain tensor, symmetric part
+    /// used) along F(t) = F_c + (t/T)(F_target - F_c), evaluated from the path, then relaxes at fixed cell.
+    RveResponse<dim> apply_strain(const Mat<dim> &strain);
+    void             commit();   ///< the last trial becomes the committed state (refused if it failed)
+    void             rollback(); ///< forget the last trial
+
+    const DemSystem<dim, Law> &committed() const { return committed_; }
+    const DemSystem<dim, Law> &trial() const { return trial_; }
+    Mat<dim>                   committed_strain() const { return committed_.cell().small_strain(); }
+
+  private:
+    DemSystem<dim, Law> committed_, trial_;
+    RveParameters       parameters_;
+    bool                has_trial_ = false, trial_failed_ = false;
+  };
+} // namespace fe2dem::micro

@@ -1,0 +1,105 @@
+#include <fe2dem/micro/rve.h>
+
+namespace fe2dem::micro
+{
+  void RveParameters::validate() const
+  {
+    require(loading_steps >= 1, "loading steps", static_cast<double>(loading_steps), ">= 1");
+    require(unbalanced_tolerance > 0.0, "unbalanced force tolerance", unbalanced_tolerance, "> 0");
+    require(kinetic_ratio_tolerance > 0.0, "kinetic energy ratio tolerance", kinetic_ratio_tolerance, "> 0");
+    require(check_every >= 1, "check every", check_every, ">= 1");
+  }
+
+  template <int dim, class Law>
+  Rve<dim, Law>::Rve(const DemSystem<dim, Law> &prepared, const RveParameters &parameters)
+    : committed_(prepared), trial_(prepared), parameters_(parameters)
+  {
+    parameters_.validate();
+    committed_.cell().reset_reference(committed_.cell().matrix());
+    trial_ = committed_;
+  }
+
+  template <int dim, class Law>
+  RveResponse<dim> Rve<dim, Law>::apply_strain(const Mat<dim> &strain)
+  {
+    RveResponse<dim> response;
+    trial_        = committed_;
+    has_trial_    = true;
+    trial_failed_ = true; // until it succeeds
+    if (!strain.allFinite())
+      {
+        response.message = "the requested strain is not finite";
+        return response;
+      }
+    try
+      {
+        const Mat<dim> H0       = trial_.cell().reference_matrix();
+        const Mat<dim> F_start  = trial_.cell().deformation();
+        const Mat<dim> F_target = Mat<dim>::Identity() + 0.5 * (strain + strain.transpose());
+        const auto     n        = parameters_.loading_steps;
+        for (unsigned long k = 1; k <= n; ++k)
+          {
+            const Mat<dim> F = F_start + (static_cast<double>(k) / n) * (F_target - F_start);
+            trial_.step(F * H0);
+          }
+        response.steps = n;
+        const Mat<dim> H = trial_.cell().matrix();
+        response.status  = RveStatus::step_cap_reached;
+        for (unsigned long k = 0; k <= parameters_.max_relaxation_steps; ++k)
+          {
+            if (k % parameters_.check_every == 0)
+              {
+                trial_.compute_forces();
+                const auto   d       = trial_.diagnostics();
+                const double elastic = trial_.elastic_energy();
+                if (d.unbalanced_force_ratio < parameters_.unbalanced_tolerance &&
+                    d.kinetic_energy <= parameters_.kinetic_ratio_tolerance * elastic)
+                  {
+                    response.status = RveStatus::converged;
+                    break;
+                  }
+              }
+            if (k == parameters_.max_relaxation_steps)
+              break;
+            trial_.step(H);
+            ++response.steps;
+          }
+        trial_.compute_forces();
+        response.diagnostics = trial_.diagnostics();
+        response.stress      = response.diagnostics.stress;
+        trial_failed_ = false;
+        if (response.status == RveStatus::step_cap_reached)
+          response.message = "relaxation cap of " + std::to_string(parameters_.max_relaxation_steps) +
+                             " steps reached (unbalanced force ratio " +
+                             std::to_string(response.diagnostics.unbalanced_force_ratio) + ")";
+      }
+    catch (const std::exception &e) // SimulationError, or a cell too thin for the strain
+      {
+        response          = RveResponse<dim>{};
+        response.status  = RveStatus::failed;
+        response.message = e.what();
+      }
+    return response;
+  }
+
+  template <int dim, class Law>
+  void Rve<dim, Law>::commit()
+  {
+    if (has_trial_ && trial_failed_)
+      throw SimulationError("cannot commit a failed RVE trial: roll back instead");
+    if (has_trial_)
+      committed_ = trial_;
+    has_trial_ = false;
+  }
+
+  template <int dim, class Law>
+  void Rve<dim, Law>::rollback()
+  {
+    trial_     = committed_;
+    has_trial_ = false;
+  }
+
+#define FE2DEM_INSTANTIATE(dim, Law) template class Rve<dim, Law>;
+  FE2DEM_FOR_EACH_SYSTEM(FE2DEM_INSTANTIATE)
+#undef FE2DEM_INSTANTIATE
+} // namespace fe2dem::micro
