@@ -9,3 +9,6 @@ add_executable(fe2dem-test-micro
   micro/test_rve.cc)
 target_link_libraries(fe2dem-test-micro PRIVATE fe2dem_micro fe2dem_micro_state GTest::gtest GTest::gtest_main)
 gtest_discover_tests(fe2dem-test-micro DISCOVERY_MODE PRE_TEST)
+
+add_test(NAME fe2dem-rve.command-line
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/fe2dem_rve.sh $<TARGET_FILE:fe2dem-rve> ${CMAKE_SOURCE_DIR}/prm/rve)

@@ -66,21 +66,19 @@ namespace fe2dem::micro
     const double   tau   = loading.response_steps * dt;
     const double   cap   = loading.max_strain_per_step / dt;
     const Mat<dim> sigma = system.stress();
+    state.rate = loading.strain_rate; // strain-controlled components (a velocity gradient, e.g. simple shear)
     for (int a = 0; a < dim; ++a)
       for (int b = a; b < dim; ++b)
-        {
-          double r = loading.strain_rate(a, b);
-          if (loading.stress_controlled(a, b))
+        if (loading.stress_controlled(a, b))
             {
               // the servo acts on sym(sigma) for a shear component
               const double e       = (loading.target_stress(a, b) - 0.5 * (sigma(a, b) + sigma(b, a))) / modulus;
               const double desired = e / tau + state.integral(a, b);
-              r                    = std::clamp(desired, -cap, cap);
+              const double r       = std::clamp(desired, -cap, cap);
               if (r == desired) // conditional integration: no wind-up while the rate is capped
                 state.integral(a, b) = state.integral(b, a) = state.integral(a, b) + e * dt / (4.0 * tau * tau);
+              state.rate(a, b) = state.rate(b, a) = r;
             }
-          state.rate(a, b) = state.rate(b, a) = r;
-        }
     const Mat<dim> H = system.cell().matrix();
     return H + dt * state.rate * H; // a' = (I + eps_dot dt) a
   }

@@ -17,7 +17,9 @@ namespace fe2dem::micro
   template <int dim>
   struct MixedLoading
   {
-    Mat<dim> strain_rate   = Mat<dim>::Zero(); ///< 1/s, used where stress_controlled is false
+    /// 1/s, the velocity gradient of the strain-controlled components (not necessarily symmetric:
+    /// simple shear is strain_rate(0, 1) = gamma_dot)
+    Mat<dim> strain_rate   = Mat<dim>::Zero();
     Mat<dim> target_stress = Mat<dim>::Zero(); ///< Pa, tension positive, used where stress_controlled is true
     Eigen::Matrix<bool, dim, dim> stress_controlled = Eigen::Matrix<bool, dim, dim>::Constant(false);
     double modulus             = 0.0;  ///< K of the servo, Pa (0: Voigt estimate of the contact network)

@@ -1,0 +1,313 @@
+// fe2dem-rve case.prm: one periodic DEM RVE test for constitutive studies (prepare a packing, then run a
+// loading program), writing a CSV time series and the parameters used into the output folder.
+//   fe2dem-rve --print-parameters   lists every parameter with its documentation and default.
+#include <fe2dem/micro/mixed_loading.h>
+#include <fe2dem/micro/output.h>
+#include <fe2dem/micro/packing.h>
+#include <fe2dem/micro/packing_file.h>
+
+#include <deal.II/base/parameter_handler.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+using namespace fe2dem::micro;
+using dealii::ParameterHandler;
+namespace Patterns = dealii::Patterns;
+
+namespace
+{
+  struct RunParameters
+  {
+    int         dimension = 2;
+    unsigned    n_particles = 400;
+    double      r_min = 0.9e-3, r_max = 1.1e-3, gas_fraction = 0.3;
+    unsigned    seed = 1;
+    std::string packing_file, law = "linear";
+    double      target_pressure = 1e5, compaction_friction = 0.0, compaction_damping = 0.2, loading_damping = 0.1;
+    std::string program = "triaxial";
+    double      confining = 1e5, rate = 1.0, target_strain = 0.1;
+    unsigned long max_steps = 1000000;
+    std::string output = "output/rve";
+    unsigned    every  = 200;
+
+    static void declare(ParameterHandler &prm)
+    {
+      prm.enter_subsection("Packing");
+      prm.declare_entry("dimension", "2", Patterns::Integer(2, 3), "2 (disks) or 3 (spheres)");
+      prm.declare_entry("number of particles", "400", Patterns::Integer(2), "Particles of the generated gas");
+      prm.declare_entry("minimum radius", "0.9e-3", Patterns::Double(0), "m; radii uniform in [min, max]");
+      prm.declare_entry("maximum radius", "1.1e-3", Patterns::Double(0), "m");
+      prm.declare_entry("gas packing fraction", "0.3", Patterns::Double(0, 0.5), "Packing fraction of the gas");
+      prm.declare_entry("seed", "1", Patterns::Integer(0), "Random seed of the gas (reproducible)");
+      prm.declare_entry("file", "", Patterns::Anything(),
+                        "Start from this packing file instead of a gas (format: micro/include/fe2dem/micro/packing_file.h)");
+      prm.leave_subsection();
+      prm.enter_subsection("Contact law");
+      prm.declare_entry("law", "linear", Patterns::Selection(contact_law_names()), "Contact law");
+      LinearSpringDashpot::Parameters::declare(prm);
+      HertzMindlin::Parameters::declare(prm);
+      prm.leave_subsection();
+      IntegrationParameters::declare(prm);
+      prm.enter_subsection("Preparation");
+      prm.declare_entry("target pressure", "1e5", Patterns::Double(0), "Pa; isotropic compaction by servo");
+      prm.declare_entry("compaction friction", "0", Patterns::Double(0),
+                        "Friction during compaction (0 gives dense packings); the law's friction applies afterwards");
+      prm.declare_entry("compaction local damping", "0.2", Patterns::Double(0, 0.99), "Cundall damping during compaction");
+      prm.leave_subsection();
+      prm.enter_subsection("Loading");
+      prm.declare_entry("program", "triaxial",
+                        Patterns::Selection("none|isotropic compression|triaxial|simple shear|constant volume shear"),
+                        "triaxial: drained triaxial (3D) / biaxial plane strain (2D) compression along x at "
+                        "constant confinement; simple shear: gamma_xy at constant sigma_yy; constant volume "
+                        "shear: isochoric F = I + gamma e_x e_y; isotropic compression: to the confining pressure");
+      prm.declare_entry("confining pressure", "1e5", Patterns::Double(0), "Pa");
+      prm.declare_entry("strain rate", "1", Patterns::Double(0), "1/s: axial compression rate or shear rate");
+      prm.declare_entry("target strain", "0.1", Patterns::Double(0), "Axial strain or shear strain gamma at the end");
+      prm.declare_entry("local damping", "0.1", Patterns::Double(0, 0.99), "Cundall damping during loading");
+      prm.declare_entry("maximum steps", "1000000", Patterns::Integer(1), "Step cap of the loading program");
+      prm.leave_subsection();
+      prm.enter_subsection("Output");
+      prm.declare_entry("folder", "output/rve", Patterns::Anything(), "Output folder (created)");
+      prm.declare_entry("every", "200", Patterns::Integer(1), "Steps between CSV rows");
+      prm.leave_subsection();
+    }
+
+    void parse(ParameterHandler &prm)
+    {
+      prm.enter_subsection("Packing");
+      dimension    = prm.get_integer("dimension");
+      n_particles  = prm.get_integer("number of particles");
+      r_min        = prm.get_double("minimum radius");
+      r_max        = prm.get_double("maximum radius");
+      gas_fraction = prm.get_double("gas packing fraction");
+      seed         = prm.get_integer("seed");
+      packing_file = prm.get("file");
+      prm.leave_subsection();
+      prm.enter_subsection("Contact law");
+      law = prm.get("law");
+      prm.leave_subsection();
+      prm.enter_subsection("Preparation");
+      target_pressure     = prm.get_double("target pressure");
+      compaction_friction = prm.get_double("compaction friction");
+      compaction_damping  = prm.get_double("compaction local damping");
+      prm.leave_subsection();
+      prm.enter_subsection("Loading");
+      program         = prm.get("program");
+      confining       = prm.get_double("confining pressure");
+      rate            = prm.get_double("strain rate");
+      target_strain   = prm.get_double("target strain");
+      loading_damping = prm.get_double("local damping");
+      max_steps       = prm.get_integer("maximum steps");
+      prm.leave_subsection();
+      prm.enter_subsection("Output");
+      output = prm.get("folder");
+      every  = prm.get_integer("every");
+      prm.leave_subsection();
+      require(r_max >= r_min, "maximum radius", r_max, ">= the minimum radius");
+      require(target_pressure > 0, "target pressure", target_pressure, "> 0 Pa");
+    }
+  };
+
+  template <class Law>
+  typename Law::Parameters law_parameters(ParameterHandler &prm)
+  {
+    typename Law::Parameters p;
+    prm.enter_subsection("Contact law");
+    p.parse(prm);
+    prm.leave_subsection();
+    return p;
+  }
+
+  template <int dim>
+  double deviatoric_q(const Mat<dim> &s)
+  {
+    // q = sqrt(3/2 s:s) in 3D, sqrt(2 s:s) in 2D: sigma_1 - sigma_3 for triaxial and biaxial states
+    const Mat<dim> sym = 0.5 * (s + s.transpose());
+    const Mat<dim> dev = sym - sym.trace() / dim * Mat<dim>::Identity();
+    return std::sqrt((dim == 3 ? 1.5 : 2.0) * dev.cwiseProduct(dev).sum());
+  }
+
+  std::string format_time(double s)
+  {
+    char b[32];
+    if (s < 60.0)
+      std::snprintf(b, sizeof b, "%.1fs", s);
+    else
+      std::snprintf(b, sizeof b, "%dm%02ds", static_cast<int>(s) / 60, static_cast<int>(s) % 60);
+    return b;
+  }
+
+  template <int dim, class Law>
+  void run(const RunParameters &rp, ParameterHandler &prm)
+  {
+    const auto start = std::chrono::steady_clock::now();
+    auto elapsed     = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
+    IntegrationParameters ip;
+    ip.parse(prm);
+    typename Law::Parameters law = law_parameters<Law>(prm);
+    const double             loading_friction = law.friction;
+    create_directories(rp.output);
+    {
+      std::ostringstream echo;
+      prm.print_parameters(echo, ParameterHandler::PRM);
+      write_file_atomically(rp.output + "/parameters.prm", echo.str());
+    }
+
+    Packing<dim> packing = rp.packing_file.empty()
+                             ? lattice_gas<dim>(rp.n_particles, rp.r_min, rp.r_max, rp.gas_fraction, rp.seed, ip.thickness)
+                             : read_packing<dim>(rp.packing_file);
+    law.friction = rp.compaction_friction;
+    ip.local_damping = rp.compaction_damping;
+    DemSystem<dim, Law> rve(packing.cell, packing.x, packing.radius, law, ip);
+    std::printf("preparation: %zu particles, isotropic compaction to %.4g Pa ...\n", rve.n_particles(), rp.target_pressure);
+    CompactionParameters cp;
+    cp.target_pressure = rp.target_pressure;
+    const CompactionReport rep = compress_isotropic(rve, cp);
+    rve.zero_velocities();
+    const double e = 1.0 / rep.packing_fraction - 1.0;
+    std::printf("  %lu steps (%s), %.1f s: p = %.4g Pa, packing fraction %.4f, void ratio %.4f, Z %.3f, Z_m %.3f\n",
+                rep.steps, rep.converged ? "converged" : "step cap reached", elapsed(), rep.pressure,
+                rep.packing_fraction, e, rep.coordination, rve.diagnostics().mechanical_coordination);
+    write_packing(rp.output + "/prepared_packing.txt", Packing<dim>{PeriodicCell<dim>(rve.cell().matrix()),
+                                                                   rve.particles().x, rve.particles().radius});
+
+    law.friction = loading_friction;
+    rve.set_law_parameters(law);
+    rve.set_local_damping(rp.loading_damping);
+    rve.cell().reset_reference(rve.cell().matrix());
+    rve.reset_energy_balance();
+
+    std::ostringstream csv;
+    csv << "# fe2dem-rve " << rp.program << ", " << dim << "D; stress tension positive (Pa), strain = sym(F) - I;\n"
+        << "# p = -tr(sigma)/" << dim << ", q = " << (dim == 3 ? "sqrt(3/2 s:s)" : "sqrt(2 s:s)")
+        << ", ev = tr(strain) (positive in dilation)\nstep,time";
+    for (int a = 0; a < dim; ++a)
+      for (int b = a; b < dim; ++b)
+        csv << ",eps_" << "xyz"[a] << "xyz"[b];
+    for (int a = 0; a < dim; ++a)
+      for (int b = a; b < dim; ++b)
+        csv << ",sigma_" << "xyz"[a] << "xyz"[b];
+    csv << ",p,q,ev,Z,Zm,packing_fraction,unbalanced,kinetic_energy,sliding_fraction\n";
+    auto row = [&](unsigned long step) {
+      const auto     d = rve.diagnostics();
+      const Mat<dim> eps = rve.cell().small_strain();
+      char           buf[64];
+      csv << step << ',' << rve.time();
+      for (int a = 0; a < dim; ++a)
+        for (int b = a; b < dim; ++b)
+          std::snprintf(buf, sizeof buf, ",%.8e", eps(a, b)), csv << buf;
+      for (int a = 0; a < dim; ++a)
+        for (int b = a; b < dim; ++b)
+          std::snprintf(buf, sizeof buf, ",%.8e", 0.5 * (d.stress(a, b) + d.stress(b, a))), csv << buf;
+      std::snprintf(buf, sizeof buf, ",%.8e,%.8e,%.8e", d.pressure, deviatoric_q<dim>(d.stress), eps.trace());
+      csv << buf;
+      std::snprintf(buf, sizeof buf, ",%.5f,%.5f,%.6f,%.4e,%.4e,%.4f", d.coordination, d.mechanical_coordination,
+                    d.packing_fraction, d.unbalanced_force_ratio, d.kinetic_energy,
+                    d.n_contacts ? double(d.n_sliding) / d.n_contacts : 0.0);
+      csv << buf << '\n';
+      return d;
+    };
+
+    const double   dt = rve.time_step();
+    const Mat<dim> H0 = rve.cell().matrix();
+    unsigned long  n_steps =
+      rp.program == "none" ? 0 : static_cast<unsigned long>(std::ceil(rp.target_strain / (rp.rate * dt)));
+    if (rp.program == "isotropic compression")
+      n_steps = std::min<unsigned long>(rp.max_steps, 20000);
+    n_steps = std::min(n_steps, rp.max_steps);
+    MixedLoading<dim> mixed;
+    if (rp.program == "triaxial")
+      mixed = MixedLoading<dim>::triaxial(-rp.rate, rp.confining);
+    else if (rp.program == "isotropic compression")
+      mixed = MixedLoading<dim>::isotropic(rp.confining);
+    else if (rp.program == "simple shear")
+      {
+        mixed.strain_rate(0, 1)       = rp.rate; // L = gamma_dot e_x (x) e_y
+        mixed.stress_controlled(1, 1) = true;
+        mixed.target_stress(1, 1)     = -rp.confining;
+      }
+    ServoState<dim> servo;
+    std::printf("loading: %s, %lu steps of %.3g s ...\n", rp.program.c_str(), n_steps, dt);
+    rve.compute_forces();
+    row(0);
+    const double loading_start = elapsed();
+    for (unsigned long k = 1; k <= n_steps; ++k)
+      {
+        if (rp.program == "constant volume shear")
+          {
+            Mat<dim> F = Mat<dim>::Identity();
+            F(0, 1)    = rp.rate * dt * k; // evaluated from the path
+            rve.step(F * H0);
+          }
+        else
+          rve.advance(mixed_control_step(rve, mixed, servo));
+        if (k % rp.every == 0 || k == n_steps)
+          {
+            rve.compute_forces();
+            const auto d = row(k);
+            if (k % (rp.every * 25) == 0 || k == n_steps)
+              {
+                const double spent = elapsed() - loading_start;
+                std::printf("  step %lu/%lu  |strain| %.4f  p %.4g Pa  q %.4g Pa  Z %.2f  unbalanced %.2e  %s, about %s left\n",
+                            k, n_steps, rve.cell().small_strain().norm(), d.pressure, deviatoric_q<dim>(d.stress),
+                            d.coordination, d.unbalanced_force_ratio, format_time(elapsed()).c_str(),
+                            format_time(spent / k * (n_steps - k)).c_str());
+                write_file_atomically(rp.output + "/rve.csv", csv.str()); // progress is never lost
+              }
+          }
+      }
+    write_file_atomically(rp.output + "/rve.csv", csv.str());
+    std::printf("done in %s: %s/rve.csv, %s/parameters.prm, %s/prepared_packing.txt\n", format_time(elapsed()).c_str(),
+                rp.output.c_str(), rp.output.c_str(), rp.output.c_str());
+  }
+} // namespace
+
+int main(int argc, char **argv)
+{
+  ParameterHandler prm;
+  RunParameters::declare(prm);
+  if (argc == 2 && std::string(argv[1]) == "--print-parameters")
+    {
+      prm.print_parameters(std::cout, ParameterHandler::PRM);
+      return 0;
+    }
+  if (argc != 2)
+    {
+      std::fprintf(stderr, "usage: fe2dem-rve case.prm | --print-parameters\n");
+      return 2;
+    }
+  try
+    {
+      if (!std::ifstream(argv[1]))
+        throw InputError(std::string("cannot open the parameter file '") + argv[1] + "'");
+      prm.parse_input(argv[1]);
+      RunParameters rp;
+      rp.parse(prm);
+      auto dispatch = [&](auto law) {
+        using Law = decltype(law);
+        if (rp.dimension == 2)
+          run<2, Law>(rp, prm);
+        else
+          run<3, Law>(rp, prm);
+      };
+      with_contact_law(rp.law, dispatch);
+      return 0;
+    }
+  catch (const dealii::ExceptionBase &e)
+    {
+      std::ostringstream info;
+      e.print_info(info);
+      std::fprintf(stderr, "fe2dem-rve: error in the parameter file %s:\n%s\n", argv[1], info.str().c_str());
+      return 1;
+    }
+  catch (const std::exception &e)
+    {
+      std::fprintf(stderr, "fe2dem-rve: error: %s\n", e.what());
+      return 1;
+    }
+}
