@@ -70,3 +70,78 @@ TEST(Rve, AFailedTrialIsReportedAndCannotBeCommitted)
   rve.rollback();
   EXPECT_EQ(rve.committed_strain().norm(), 0.0);
 }
+
+namespace
+{
+  /// Small-strain response of a lattice RVE: the stress change per unit strain eps e_x (x) e_x.
+  template <int dim>
+  std::pair<double, double> uniaxial_moduli(const Packing<dim> &p, double kn, double kt, double thickness)
+  {
+    LinearSpringDashpot::Parameters law;
+    law.kn = kn, law.kt = kt, law.friction = 10.0; // no sliding: the elastic constants of the network
+    DemSystem<dim, LinearSpringDashpot> system(p.cell, p.x, p.radius, law, integration(1e-6, thickness));
+    system.compute_forces();
+    const Mat<dim>              sigma0 = system.stress();
+    RveParameters               rp;
+    rp.loading_steps = 200;
+    Rve<dim, LinearSpringDashpot> rve(system, rp);
+    Mat<dim>                      strain = Mat<dim>::Zero();
+    const double                  eps    = 1e-6;
+    strain(0, 0)                         = eps;
+    const auto response                  = rve.apply_strain(strain);
+    EXPECT_EQ(response.status, RveStatus::converged) << response.message;
+    return {(response.stress(0, 0) - sigma0(0, 0)) / eps, (response.stress(1, 1) - sigma0(1, 1)) / eps};
+  }
+} // namespace
+
+TEST(LatticeElasticity, HexagonalDisksMatchTheAffineNetworkModuli)
+{
+  // Hexagonal lattice of disks, spacing d, thickness t, contacts with k_n and a sticking k_t. Every
+  // disk is a centre of symmetry, so the affine motion is in equilibrium (the torques of the six
+  // tangential forces cancel for a symmetric strain) and, with V_p = sqrt(3)/2 d^2 t per disk and its
+  // three contact directions theta = 0, 60, 120 deg,
+  //   d sigma_ij = (d^2 / V_p) sum_c [k_n (n.eps.n) n_i n_j + k_t (t.eps.n) t_i n_j]
+  // gives for eps = eps e_x (x) e_x (sum cos^4 = 9/8, sum sin^2 cos^2 = 3/8):
+  //   C11 = (9 k_n + 3 k_t) / (4 sqrt(3) t),   C12 = 3 (k_n - k_t) / (4 sqrt(3) t).
+  // The pre-stress (overlap 1e-4 d) adds relative corrections of that order.
+  const double r = 1e-3, d = 2 * r * (1 - 5e-5), kn = 1e5, kt = 4e4, t = 2e-3;
+  const int    nx = 6, ny = 6;
+  Packing<2>   p;
+  Mat<2>       H;
+  H << nx * d, 0, 0, ny * d * std::sqrt(3.0) / 2;
+  p.cell = PeriodicCell<2>(H);
+  for (int row = 0; row < ny; ++row)
+    for (int col = 0; col < nx; ++col)
+      {
+        p.x.push_back(Vec<2>((col + 0.5 * (row % 2) + 0.25) * d, (row + 0.5) * d * std::sqrt(3.0) / 2));
+        p.radius.push_back(r);
+      }
+  const auto [c11, c12] = uniaxial_moduli<2>(p, kn, kt, t);
+  EXPECT_NEAR(c11, (9 * kn + 3 * kt) / (4 * std::sqrt(3.0) * t), 1e-3 * c11);
+  EXPECT_NEAR(c12, 3 * (kn - kt) / (4 * std::sqrt(3.0) * t), 1e-3 * c11);
+}
+
+TEST(LatticeElasticity, FccSpheresMatchTheAffineNetworkModuli)
+{
+  // FCC lattice of spheres, nearest-neighbour distance d (cube edge a = sqrt(2) d, V_p = d^3/sqrt(2)),
+  // six contact directions (1,+-1,0), (1,0,+-1), (0,1,+-1) / sqrt(2) per sphere, centrosymmetric:
+  //   d sigma_ij = (d^2 / V_p) sum_c [k_n (n.eps.n) n_i n_j + k_t ((eps n)_i - (n.eps.n) n_i) n_j]
+  // and for eps = eps e_x (x) e_x (sum n_x^4 = 1, sum n_x^2 = 2, sum n_x^2 n_y^2 = 1/2):
+  //   C11 = sqrt(2) (k_n + k_t) / d,   C12 = (k_n - k_t) / (sqrt(2) d).
+  const double r = 1e-3, d = 2 * r * (1 - 5e-5), kn = 1e5, kt = 4e4, a = std::sqrt(2.0) * d;
+  const int    m = 3;
+  Packing<3>   p;
+  p.cell = PeriodicCell<3>(m * a * Mat<3>::Identity());
+  const Vec<3> basis[4] = {Vec<3>(0, 0, 0), Vec<3>(0.5, 0.5, 0), Vec<3>(0.5, 0, 0.5), Vec<3>(0, 0.5, 0.5)};
+  for (int i = 0; i < m; ++i)
+    for (int j = 0; j < m; ++j)
+      for (int k = 0; k < m; ++k)
+        for (const Vec<3> &b : basis)
+          {
+            p.x.push_back(a * (Vec<3>(i, j, k) + b + Vec<3>::Constant(0.25)));
+            p.radius.push_back(r);
+          }
+  const auto [c11, c12] = uniaxial_moduli<3>(p, kn, kt, 1.0);
+  EXPECT_NEAR(c11, std::sqrt(2.0) * (kn + kt) / d, 1e-3 * c11);
+  EXPECT_NEAR(c12, (kn - kt) / (std::sqrt(2.0) * d), 1e-3 * c11);
+}
