@@ -7,6 +7,7 @@
 #include <fe2dem/micro/packing_file.h>
 
 #include <deal.II/base/parameter_handler.h>
+#include <deal.II/base/utilities.h>
 
 #include <chrono>
 #include <cmath>
@@ -26,6 +27,7 @@ namespace
     int         dimension = 2;
     unsigned    n_particles = 400;
     double      r_min = 0.9e-3, r_max = 1.1e-3, gas_fraction = 0.3;
+    RadiusDistribution radii;
     unsigned    seed = 1;
     std::string packing_file, law = "linear";
     double      target_pressure = 1e5, compaction_friction = 0.0, compaction_damping = 0.2, loading_damping = 0.1;
@@ -42,6 +44,11 @@ namespace
       prm.declare_entry("number of particles", "400", Patterns::Integer(2), "Particles of the generated gas");
       prm.declare_entry("minimum radius", "0.9e-3", Patterns::Double(0), "m; radii uniform in [min, max]");
       prm.declare_entry("maximum radius", "1.1e-3", Patterns::Double(0), "m");
+      prm.declare_entry("radius distribution", "uniform", Patterns::Selection("uniform|lognormal|list"),
+                        "uniform in [min, max]; lognormal truncated to [min, max]; list: the radii below, repeated");
+      prm.declare_entry("lognormal median", "1e-3", Patterns::Double(0), "m, median radius of the lognormal");
+      prm.declare_entry("lognormal sigma", "0.1", Patterns::Double(0), "standard deviation of ln(r)");
+      prm.declare_entry("radius list", "", Patterns::List(Patterns::Double(0), 0), "m, comma-separated radii");
       prm.declare_entry("gas packing fraction", "0.3", Patterns::Double(0, 0.5), "Packing fraction of the gas");
       prm.declare_entry("seed", "1", Patterns::Integer(0), "Random seed of the gas (reproducible)");
       prm.declare_entry("file", "", Patterns::Anything(),
@@ -84,6 +91,16 @@ namespace
       n_particles  = prm.get_integer("number of particles");
       r_min        = prm.get_double("minimum radius");
       r_max        = prm.get_double("maximum radius");
+      const std::string kind = prm.get("radius distribution");
+      radii.kind  = kind == "lognormal" ? RadiusDistribution::lognormal
+                    : kind == "list"    ? RadiusDistribution::list
+                                        : RadiusDistribution::uniform;
+      radii.r_min = r_min, radii.r_max = r_max;
+      radii.median = prm.get_double("lognormal median");
+      radii.sigma  = prm.get_double("lognormal sigma");
+      radii.values.clear();
+      for (const auto &v : dealii::Utilities::split_string_list(prm.get("radius list")))
+        radii.values.push_back(std::stod(v));
       gas_fraction = prm.get_double("gas packing fraction");
       seed         = prm.get_integer("seed");
       packing_file = prm.get("file");
@@ -158,9 +175,10 @@ namespace
       write_file_atomically(rp.output + "/parameters.prm", echo.str());
     }
 
-    Packing<dim> packing = rp.packing_file.empty()
-                             ? lattice_gas<dim>(rp.n_particles, rp.r_min, rp.r_max, rp.gas_fraction, rp.seed, ip.thickness)
-                             : read_packing<dim>(rp.packing_file);
+    Packing<dim> packing =
+      rp.packing_file.empty()
+        ? lattice_gas<dim>(draw_radii(rp.n_particles, rp.radii, rp.seed), rp.gas_fraction, rp.seed + 1, ip.thickness)
+        : read_packing<dim>(rp.packing_file);
     law.friction = rp.compaction_friction;
     ip.local_damping = rp.compaction_damping;
     DemSystem<dim, Law> rve(packing.cell, packing.x, packing.radius, law, ip);
@@ -170,9 +188,11 @@ namespace
     const CompactionReport rep = compress_isotropic(rve, cp);
     rve.zero_velocities();
     const double e = 1.0 / rep.packing_fraction - 1.0;
-    std::printf("  %lu steps (%s), %.1f s: p = %.4g Pa, packing fraction %.4f, void ratio %.4f, Z %.3f, Z_m %.3f\n",
+    std::printf("  %lu steps (%s), %.1f s: p = %.4g Pa, packing fraction %.4f, void ratio %.4f, Z %.3f, Z_m %.3f, "
+                "unbalanced %.2e, kinetic/elastic %.2e\n",
                 rep.steps, rep.converged ? "converged" : "step cap reached", elapsed(), rep.pressure,
-                rep.packing_fraction, e, rep.coordination, rve.diagnostics().mechanical_coordination);
+                rep.packing_fraction, e, rep.coordination, rve.diagnostics().mechanical_coordination, rep.unbalanced,
+                rep.kinetic_ratio);
     write_packing(rp.output + "/prepared_packing.txt", Packing<dim>{PeriodicCell<dim>(rve.cell().matrix()),
                                                                    rve.particles().x, rve.particles().radius});
 
@@ -192,7 +212,11 @@ namespace
     for (int a = 0; a < dim; ++a)
       for (int b = a; b < dim; ++b)
         csv << ",sigma_" << "xyz"[a] << "xyz"[b];
-    csv << ",p,q,ev,Z,Zm,packing_fraction,unbalanced,kinetic_energy,sliding_fraction\n";
+    csv << ",p,q,ev,Z,Zm,packing_fraction,unbalanced,kinetic_energy,kinetic_to_elastic,inertial_number,"
+           "sliding_fraction\n";
+    double d_mean = 0.0; // mean diameter, for the inertial number
+    for (double r : rve.particles().radius)
+      d_mean += 2.0 * r / rve.n_particles();
     auto row = [&](unsigned long step) {
       const auto     d = rve.diagnostics();
       const Mat<dim> eps = rve.cell().small_strain();
@@ -206,8 +230,17 @@ namespace
           std::snprintf(buf, sizeof buf, ",%.8e", 0.5 * (d.stress(a, b) + d.stress(b, a))), csv << buf;
       std::snprintf(buf, sizeof buf, ",%.8e,%.8e,%.8e", d.pressure, deviatoric_q<dim>(d.stress), eps.trace());
       csv << buf;
-      std::snprintf(buf, sizeof buf, ",%.5f,%.5f,%.6f,%.4e,%.4e,%.4f", d.coordination, d.mechanical_coordination,
-                    d.packing_fraction, d.unbalanced_force_ratio, d.kinetic_energy,
+      // inertial number I = gamma_dot d sqrt(rho / p) (GDR MiDi, Eur. Phys. J. E 14 (2004) 341), with
+      // gamma_dot = sqrt(2 D':D') the deviatoric strain rate of the cell
+      const Mat<dim> D     = 0.5 * (rve.velocity_gradient() + rve.velocity_gradient().transpose());
+      const Mat<dim> D_dev = D - D.trace() / dim * Mat<dim>::Identity();
+      const double   rate  = std::sqrt(2.0 * D_dev.cwiseProduct(D_dev).sum());
+      const double   inertial =
+        d.pressure > 0 ? rate * d_mean * std::sqrt(rve.integration_parameters().density / d.pressure) : 0.0;
+      const double elastic = rve.elastic_energy();
+      std::snprintf(buf, sizeof buf, ",%.5f,%.5f,%.6f,%.4e,%.4e,%.4e,%.4e,%.4f", d.coordination,
+                    d.mechanical_coordination, d.packing_fraction, d.unbalanced_force_ratio, d.kinetic_energy,
+                    elastic > 0 ? d.kinetic_energy / elastic : 0.0, inertial,
                     d.n_contacts ? double(d.n_sliding) / d.n_contacts : 0.0);
       csv << buf << '\n';
       return d;

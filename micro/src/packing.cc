@@ -9,22 +9,65 @@
 
 namespace fe2dem::micro
 {
+  std::vector<double> draw_radii(std::size_t n, const RadiusDistribution &dist, uint64_t seed)
+  {
+    require(n > 0, "number of particles", static_cast<double>(n), "> 0");
+    require(dist.r_min > 0.0, "minimum radius", dist.r_min, "> 0");
+    require(dist.r_max >= dist.r_min, "maximum radius", dist.r_max, ">= the minimum radius");
+    Random              rng(seed);
+    std::vector<double> radii(n);
+    switch (dist.kind)
+      {
+        case RadiusDistribution::uniform:
+          for (auto &r : radii)
+            r = rng.uniform(dist.r_min, dist.r_max);
+          break;
+        case RadiusDistribution::lognormal:
+          require(dist.median > 0.0, "lognormal median", dist.median, "> 0");
+          require(dist.sigma >= 0.0, "lognormal sigma", dist.sigma, ">= 0");
+          for (auto &r : radii)
+            do // Box-Muller, truncated to [r_min, r_max] by rejection
+              {
+                const double u1 = 1.0 - rng.uniform(), u2 = rng.uniform();
+                r = dist.median * std::exp(dist.sigma * std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2));
+              }
+            while (r < dist.r_min || r > dist.r_max);
+          break;
+        case RadiusDistribution::list:
+          if (dist.values.empty())
+            throw InputError("parameter 'radius list' is empty: give at least one radius");
+          for (double v : dist.values)
+            require(v > 0.0, "radius list", v, "> 0 for every entry");
+          for (std::size_t i = 0; i < n; ++i)
+            radii[i] = dist.values[i % dist.values.size()];
+          break;
+      }
+    return radii;
+  }
+
   template <int dim>
   Packing<dim> lattice_gas(std::size_t n, double r_min, double r_max, double packing_fraction, uint64_t seed,
                            double thickness)
   {
+    RadiusDistribution dist;
+    dist.r_min = r_min, dist.r_max = r_max;
+    return lattice_gas<dim>(draw_radii(n, dist, seed), packing_fraction, seed + 1, thickness);
+  }
+
+  template <int dim>
+  Packing<dim> lattice_gas(const std::vector<double> &radii, double packing_fraction, uint64_t seed, double thickness)
+  {
+    const std::size_t n = radii.size();
     require(n > 0, "number of particles", static_cast<double>(n), "> 0");
-    require(r_min > 0.0, "minimum radius", r_min, "> 0");
-    require(r_max >= r_min, "maximum radius", r_max, ">= the minimum radius");
     require(packing_fraction > 0.0 && packing_fraction < 1.0, "gas packing fraction", packing_fraction, "(0,1)");
     Random       rng(seed);
     Packing<dim> p;
-    p.radius.resize(n);
-    double solid = 0.0;
-    for (auto &r : p.radius)
+    p.radius     = radii;
+    double solid = 0.0, r_max = 0.0;
+    for (double r : p.radius)
       {
-        r = rng.uniform(r_min, r_max);
         solid += Particles<dim>::volume(r, thickness);
+        r_max = std::max(r_max, r);
       }
     const double volume = solid / packing_fraction / (dim == 2 ? thickness : 1.0);
     const double edge   = std::pow(volume, 1.0 / dim);
@@ -181,7 +224,8 @@ namespace fe2dem::micro
           {
             const auto d = system.diagnostics();
             if (std::abs(d.pressure - prm.target_pressure) < prm.pressure_tolerance * prm.target_pressure &&
-                d.unbalanced_force_ratio < prm.unbalanced_tolerance && d.n_contacts > 0)
+                d.unbalanced_force_ratio < prm.unbalanced_tolerance && d.n_contacts > 0 &&
+                d.kinetic_energy < prm.kinetic_ratio_tolerance * system.elastic_energy())
               {
                 report.converged = true;
                 ++report.steps;
@@ -195,6 +239,7 @@ namespace fe2dem::micro
     report.packing_fraction = d.packing_fraction;
     report.coordination     = d.coordination;
     report.unbalanced       = d.unbalanced_force_ratio;
+    report.kinetic_ratio    = d.kinetic_energy / std::max(system.elastic_energy(), 1e-300);
     return report;
   }
 
@@ -216,6 +261,8 @@ namespace fe2dem::micro
 
   template Packing<2> lattice_gas<2>(std::size_t, double, double, double, uint64_t, double);
   template Packing<3> lattice_gas<3>(std::size_t, double, double, double, uint64_t, double);
+  template Packing<2> lattice_gas<2>(const std::vector<double> &, double, uint64_t, double);
+  template Packing<3> lattice_gas<3>(const std::vector<double> &, double, uint64_t, double);
   template Packing<2> tile<2>(const Packing<2> &, int);
   template Packing<3> tile<3>(const Packing<3> &, int);
 #define FE2DEM_INSTANTIATE(dim, Law)                                                                               \

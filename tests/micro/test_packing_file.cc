@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 
 using namespace fe2dem::micro;
@@ -89,4 +90,34 @@ TEST(PackingFile, RejectionsNameTheLineAndTheReason)
   EXPECT_EQ(rejection(header + "particles 2\n0.005 0.005 0.005 0.001\n0.00701 0.005 0.005 0.001\n"), "accepted");
   EXPECT_NE(rejection("fe2dem packing 1\ndim 3\ncell\n0.01 0 0\n0 0.01 0\n0 0 -0.01\n").find(":6: periodic cell"),
             std::string::npos);
+}
+
+TEST(RadiusDistribution, LognormalMedianAndTruncation)
+{
+  RadiusDistribution d;
+  d.kind = RadiusDistribution::lognormal, d.median = 1e-3, d.sigma = 0.2, d.r_min = 0.5e-3, d.r_max = 1.3e-3;
+  std::vector<double> r = draw_radii(20001, d, 5);
+  for (double v : r)
+    ASSERT_TRUE(v >= d.r_min && v <= d.r_max);
+  std::nth_element(r.begin(), r.begin() + 10000, r.end());
+  // the median of the truncated lognormal: Phi(z_m) = (Phi(a) + Phi(b)) / 2 with a, b the bounds of
+  // ln(r / median) / sigma (here z_m = -0.119, r = 0.9765 mm); the sample median is within ~0.3 %
+  auto       Phi = [](double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); };
+  const double a = std::log(d.r_min / d.median) / d.sigma, b = std::log(d.r_max / d.median) / d.sigma;
+  double       lo = a, hi = b;
+  for (int k = 0; k < 100; ++k)
+    (Phi(0.5 * (lo + hi)) < 0.5 * (Phi(a) + Phi(b)) ? lo : hi) = 0.5 * (lo + hi);
+  const double expected = d.median * std::exp(d.sigma * lo);
+  EXPECT_NEAR(r[10000], expected, 0.006 * expected);
+  EXPECT_EQ(draw_radii(50, d, 5), draw_radii(50, d, 5)); // reproducible from the seed
+}
+
+TEST(RadiusDistribution, ListIsRepeatedAndValidated)
+{
+  RadiusDistribution d;
+  d.kind   = RadiusDistribution::list;
+  d.values = {1e-3, 2e-3};
+  EXPECT_EQ(draw_radii(5, d, 1), (std::vector<double>{1e-3, 2e-3, 1e-3, 2e-3, 1e-3}));
+  d.values = {1e-3, -1.0};
+  EXPECT_THROW(draw_radii(5, d, 1), InputError);
 }

@@ -31,6 +31,28 @@ namespace fe2dem::micro
     std::mt19937_64 engine_;
   };
 
+  /// Radii of a packing: uniform in [r_min, r_max], lognormal (median, sigma of ln r) truncated to
+  /// [r_min, r_max], or a list of values repeated over the particles.
+  struct RadiusDistribution
+  {
+    enum Kind
+    {
+      uniform,
+      lognormal,
+      list
+    } kind              = uniform;
+    double r_min        = 0.9e-3, r_max = 1.1e-3;
+    double median       = 1e-3, sigma = 0.1;
+    std::vector<double> values;
+  };
+  /// n radii drawn from the distribution, reproducible from the seed.
+  std::vector<double> draw_radii(std::size_t n, const RadiusDistribution &distribution, uint64_t seed);
+
+  /// The same lattice gas for given radii.
+  template <int dim>
+  Packing<dim> lattice_gas(const std::vector<double> &radii, double packing_fraction, uint64_t seed,
+                           double thickness = 1.0);
+
   /// n particles with radii uniform in [r_min, r_max] at the given packing fraction in a cubic (square)
   /// periodic cell, one per site of a simple cubic (square) lattice with random jitter, no overlaps
   /// (the construction of ../shared/peers/common/gen_init.py). 2D volumes use the thickness.
@@ -54,6 +76,7 @@ namespace fe2dem::micro
     double target_pressure   = 1e5;  ///< Pa, positive in compression
     double pressure_tolerance = 0.01; ///< relative
     double unbalanced_tolerance = 0.01;
+    double kinetic_ratio_tolerance = 1e-3; ///< kinetic / elastic energy
     double max_strain_per_step = 2e-5; ///< cap of |eps_dot| dt
     double response_steps      = 200;  ///< servo time constant in steps
     unsigned long max_steps    = 200000;
@@ -64,12 +87,12 @@ namespace fe2dem::micro
   {
     unsigned long steps = 0;
     bool          converged = false;
-    double        pressure = 0, packing_fraction = 0, coordination = 0, unbalanced = 0;
+    double        pressure = 0, packing_fraction = 0, coordination = 0, unbalanced = 0, kinetic_ratio = 0;
   };
 
   /// Isotropic compaction of the periodic cell to the target pressure by the servo of mixed_loading.h
   /// (every normal stress controlled, no shear); stops when the pressure is within tolerance and the
-  /// unbalanced-force ratio is below its tolerance.
+  /// unbalanced-force ratio and the kinetic-to-elastic energy ratio are below their tolerances.
   template <int dim, class Law>
   CompactionReport compress_isotropic(DemSystem<dim, Law> &system, const CompactionParameters &parameters);
 
