@@ -5,6 +5,7 @@
 #include <fe2dem/micro/output.h>
 #include <fe2dem/micro/packing.h>
 #include <fe2dem/micro/packing_file.h>
+#include <fe2dem/micro/rve.h>
 
 #include <deal.II/base/parameter_handler.h>
 #include <deal.II/base/utilities.h>
@@ -34,6 +35,9 @@ namespace
     std::string program = "triaxial";
     double      confining = 1e5, rate = 1.0, target_strain = 0.1;
     unsigned long max_steps = 1000000;
+    std::vector<double> strain_tensor;
+    unsigned            increments = 10;
+    RveParameters       rve_parameters;
     std::string output = "output/rve";
     unsigned    every  = 200;
 
@@ -68,10 +72,21 @@ namespace
       prm.leave_subsection();
       prm.enter_subsection("Loading");
       prm.declare_entry("program", "triaxial",
-                        Patterns::Selection("none|isotropic compression|triaxial|simple shear|constant volume shear"),
+                        Patterns::Selection(
+                          "none|isotropic compression|triaxial|simple shear|constant volume shear|strain path"),
                         "triaxial: drained triaxial (3D) / biaxial plane strain (2D) compression along x at "
                         "constant confinement; simple shear: gamma_xy at constant sigma_yy; constant volume "
-                        "shear: isochoric F = I + gamma e_x e_y; isotropic compression: to the confining pressure");
+                        "shear: isochoric F = I + gamma e_x e_y; isotropic compression: to the confining pressure; "
+                        "strain path: the target strain tensor in increments, each driven from the committed state "
+                        "and relaxed to the quasi-static criteria (what the FE2 coupling asks of an RVE)");
+      prm.declare_entry("target strain tensor", "-0.01, 0, 0, 0.005", Patterns::List(Patterns::Double(), 4, 9),
+                        "strain path: components row by row (dim x dim values, symmetric part used)");
+      prm.declare_entry("increments", "10", Patterns::Integer(1), "strain path: number of increments");
+      prm.declare_entry("steps per increment", "2000", Patterns::Integer(1), "strain path: DEM steps per increment");
+      prm.declare_entry("unbalanced force tolerance", "0.01", Patterns::Double(0),
+                        "strain path: relaxation ends below this unbalanced-force ratio ...");
+      prm.declare_entry("kinetic energy ratio tolerance", "1e-4", Patterns::Double(0), "... and kinetic/elastic below this");
+      prm.declare_entry("maximum relaxation steps", "20000", Patterns::Integer(0), "strain path: relaxation cap per increment");
       prm.declare_entry("confining pressure", "1e5", Patterns::Double(0), "Pa");
       prm.declare_entry("strain rate", "1", Patterns::Double(0), "1/s: axial compression rate or shear rate");
       prm.declare_entry("target strain", "0.1", Patterns::Double(0), "Axial strain or shear strain gamma at the end");
@@ -120,6 +135,14 @@ namespace
       target_strain   = prm.get_double("target strain");
       loading_damping = prm.get_double("local damping");
       max_steps       = prm.get_integer("maximum steps");
+      strain_tensor.clear();
+      for (const auto &v : dealii::Utilities::split_string_list(prm.get("target strain tensor")))
+        strain_tensor.push_back(std::stod(v));
+      increments                                  = prm.get_integer("increments");
+      rve_parameters.loading_steps                = prm.get_integer("steps per increment");
+      rve_parameters.unbalanced_tolerance         = prm.get_double("unbalanced force tolerance");
+      rve_parameters.kinetic_ratio_tolerance      = prm.get_double("kinetic energy ratio tolerance");
+      rve_parameters.max_relaxation_steps         = prm.get_integer("maximum relaxation steps");
       prm.leave_subsection();
       prm.enter_subsection("Output");
       output = prm.get("folder");
@@ -263,6 +286,37 @@ namespace
         mixed.strain_rate(0, 1)       = rp.rate; // L = gamma_dot e_x (x) e_y
         mixed.stress_controlled(1, 1) = true;
         mixed.target_stress(1, 1)     = -rp.confining;
+      }
+    if (rp.program == "strain path")
+      {
+        if (rp.strain_tensor.size() != dim * dim)
+          throw InputError("parameter 'target strain tensor' needs " + std::to_string(dim * dim) + " values for a " +
+                           std::to_string(dim) + "D run, found " + std::to_string(rp.strain_tensor.size()));
+        Mat<dim> target;
+        for (int a = 0; a < dim; ++a)
+          for (int b = 0; b < dim; ++b)
+            target(a, b) = rp.strain_tensor[a * dim + b];
+        Rve<dim, Law> driver(rve, rp.rve_parameters);
+        rve.compute_forces();
+        row(0);
+        unsigned long total = 0;
+        std::printf("loading: strain path in %u increments ...\n", rp.increments);
+        for (unsigned k = 1; k <= rp.increments; ++k)
+          {
+            const auto response = driver.apply_strain((static_cast<double>(k) / rp.increments) * target);
+            if (response.status == RveStatus::failed)
+              throw SimulationError("increment " + std::to_string(k) + ": " + response.message);
+            driver.commit();
+            rve = driver.committed();
+            total += response.steps;
+            row(total);
+            std::printf("  increment %u/%u: %lu DEM steps, %s, p %.4g Pa, q %.4g Pa\n", k, rp.increments,
+                        response.steps, response.status == RveStatus::converged ? "quasi-static" : response.message.c_str(),
+                        response.diagnostics.pressure, deviatoric_q<dim>(response.stress));
+            write_file_atomically(rp.output + "/rve.csv", csv.str());
+          }
+        std::printf("done in %s: %s/rve.csv\n", format_time(elapsed()).c_str(), rp.output.c_str());
+        return;
       }
     ServoState<dim> servo;
     std::printf("loading: %s, %lu steps of %.3g s ...\n", rp.program.c_str(), n_steps, dt);

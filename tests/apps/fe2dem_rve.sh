@@ -33,4 +33,14 @@ grep -q "^step,time,eps_xx" "$work/run/rve.csv" || fail "rve.csv header"
 rows=$(grep -c "^[0-9]" "$work/run/rve.csv")
 [ "$rows" -ge 5 ] || fail "rve.csv has $rows rows"
 grep -qi "nan" "$work/run/rve.csv" && fail "NaN in rve.csv"
+sed -e "s|output/rve/strain_path_2d|$work/path|" -e 's/set number of particles = 400/set number of particles = 100/' \
+    -e 's/set increments         = 10/set increments         = 3/' "$prm_dir/strain_path_2d.prm" > "$work/path.prm"
+"$exe" "$work/path.prm" > "$work/path.txt" 2>&1 || fail "strain path run failed: $(cat "$work/path.txt")"
+rows=$(grep -c "^[0-9]" "$work/path/rve.csv")
+[ "$rows" -eq 4 ] || fail "strain path: $rows rows, expected the start and 3 increments"
+sed 's/set target strain tensor = -0.01, 0.005, 0.005, 0/set target strain tensor = -0.01, 0.005, 0.005/' \
+    "$work/path.prm" > "$work/path3.prm"
+out=$("$exe" "$work/path3.prm" 2>&1); rc=$?
+[ $rc -eq 1 ] || fail "3-component strain tensor: exit code $rc"
+echo "$out" | grep -q "target strain tensor" || fail "3-component strain tensor not named: $out"
 echo "fe2dem-rve command line: all checks passed"
