@@ -54,14 +54,16 @@ namespace fe2dem::micro
   Mat<dim> mixed_control_step(DemSystem<dim, Law> &system, const MixedLoading<dim> &loading, ServoState<dim> &state)
   {
     system.compute_forces();
-    double modulus = loading.modulus;
-    if (modulus == 0.0)
+    if (state.modulus == 0.0)
+      state.modulus = loading.modulus;
+    if (state.modulus == 0.0) // once per servo run, not per step
       {
         const auto  &r      = system.particles().radius;
         const double r_mean = std::accumulate(r.begin(), r.end(), 0.0) / r.size();
         const double k      = Law::normal_stiffness(system.law_parameters(), 0.5 * r_mean, 0.01 * r_mean);
-        modulus = voigt_bulk_modulus<dim>(2.0 * dim, 0.6, k, r_mean, system.integration_parameters().thickness);
+        state.modulus = voigt_bulk_modulus<dim>(2.0 * dim, 0.6, k, r_mean, system.integration_parameters().thickness);
       }
+    const double modulus = state.modulus;
     const double   dt    = system.time_step();
     const double   tau   = loading.response_steps * dt;
     const double   cap   = loading.max_strain_per_step / dt;

@@ -45,6 +45,7 @@ namespace fe2dem::micro
   {
     Mat<dim> rate     = Mat<dim>::Zero(); ///< strain rate applied by the last step
     Mat<dim> integral = Mat<dim>::Zero(); ///< integral part of the stress-controlled components
+    double   modulus  = 0.0;              ///< K in use (estimated once when the loading gives 0)
   };
 
   /// The cell matrix of the next step under mixed control, from the stress of the last force pass
