@@ -322,7 +322,10 @@ namespace fe2dem::micro
               }
             else
               g.omega_i = g.omega_j = w_cell;
-            g.r_eff = bi.radius * bj.radius / sumr;
+            if constexpr (Law::uses_effective_radius || F::rolling) // a division per contact otherwise
+              g.r_eff = bi.radius * bj.radius / sumr;
+            else
+              g.r_eff = 0.0;
             g.m_eff = 1.0 / (bi.inv_mass + bj.inv_mass);
           }
         for (std::size_t b = 0; b < nb; ++b)

@@ -1,4 +1,4 @@
-// What a contact law sees and returns. A law is a struct with a name, a Parameters aggregate
+// What a contact law sees and returns. A law is a struct with a name, uses_effective_radius, a Parameters aggregate
 // (validate + prm declare/parse), a History<dim> (trivially copyable, one per contact row) and
 //   template <int dim, class Features> static ContactForce<dim> compute(geometry, parameters, history, dt, energy)
 // The kernel in dem_system.cc loops over the contacts and calls it (DESIGN.md, "micro/").
@@ -21,7 +21,7 @@ namespace fe2dem::micro
     double   overlap;     ///< r_i + r_j - |l| (> 0 in contact)
     Vec<dim> v_rel;       ///< velocity of j's contact point relative to i's (affine part L l included)
     Rot<dim> omega_i, omega_j; ///< total angular velocities (cell spin included)
-    double   r_eff;       ///< r_i r_j / (r_i + r_j)
+    double   r_eff;       ///< r_i r_j / (r_i + r_j), set when the law uses it or rolling resistance is on
     double   m_eff;       ///< m_i m_j / (m_i + m_j)
   };
 
@@ -167,7 +167,7 @@ namespace fe2dem::micro
   {
     /// f = (f_el - c_n vn) n with the viscous normal dashpot c_n = 2 beta sqrt(m* k_n); vn = v_rel . n.
     template <int dim, class F>
-    ContactForce<dim> normal_force(const ContactGeometry<dim> &g, double f_elastic, double kn, double beta, double vn,
+    inline __attribute__((always_inline)) ContactForce<dim> normal_force(const ContactGeometry<dim> &g, double f_elastic, double kn, double beta, double vn,
                                    double dt, ContactDissipation *dissipation)
     {
       const double      c_n = 2.0 * beta * std::sqrt(g.m_eff * kn);
@@ -186,13 +186,14 @@ namespace fe2dem::micro
     /// Incremental tangential spring with Coulomb friction (Cundall & Strack 1979; paper eqs. 46-47):
     /// f_t <- R f_t - k_t v_t dt, |f_t| <= mu max(f_n, 0), the history carried with the contact plane.
     template <int dim, class F>
-    void coulomb_spring(ContactForce<dim> &out, Tangent<dim> &ft, const ContactGeometry<dim> &g, double vn, double kt,
+    inline __attribute__((always_inline)) void coulomb_spring(ContactForce<dim> &out, Tangent<dim> &ft, const ContactGeometry<dim> &g, double vn, double kt,
                         double mu, double dt, ContactDissipation *dissipation)
     {
+      const double limit = mu * std::max(out.fn, 0.0); // read before the history is written (no aliasing doubt)
       tangent::rotate_with_contact(ft, g.n, g.omega_i, g.omega_j, dt);
       tangent::add_spring_increment(ft, g.v_rel, vn, g.n, kt * dt);
       double excess = 0.0;
-      out.sliding   = cap(ft, mu * std::max(out.fn, 0.0), excess);
+      out.sliding   = cap(ft, limit, excess);
       if constexpr (F::energy)
         if (out.sliding && kt > 0.0)
           dissipation->friction += tangent::magnitude(ft) * excess / kt; // |f_t| times the slip

@@ -21,7 +21,8 @@ namespace fe2dem::micro
   /// and the contact duration t_c = pi / (sqrt(k_n/m*) sqrt(1-beta^2)) (Schwager & Pöschel, PRE 78 (2008) 051304).
   struct LinearSpringDashpot
   {
-    static constexpr const char *name = "linear";
+    static constexpr const char *name                  = "linear";
+    static constexpr bool        uses_effective_radius = false; ///< compute() reads g.r_eff (else it is 0)
 
     struct Parameters
     {
@@ -97,7 +98,8 @@ namespace fe2dem::micro
   ///   E* = E / (2 (1 - nu^2)),  G* = E / (4 (2 - nu)(1 + nu))  (identical particles).
   struct HertzMindlin
   {
-    static constexpr const char *name = "hertz mindlin";
+    static constexpr const char *name                  = "hertz mindlin";
+    static constexpr bool        uses_effective_radius = true;
 
     struct Parameters
     {
