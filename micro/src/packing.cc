@@ -244,19 +244,29 @@ namespace fe2dem::micro
   }
 
   template <int dim, class Law>
-  unsigned long relax(DemSystem<dim, Law> &system, double tolerance, unsigned long max_steps, unsigned check_every)
+  RelaxationReport relax(DemSystem<dim, Law> &system, double unbalanced_tolerance, unsigned long max_steps,
+                         unsigned check_every, double kinetic_ratio_tolerance)
   {
-    const Mat<dim> H = system.cell().matrix();
-    for (unsigned long step = 0; step < max_steps; ++step)
+    const Mat<dim>   H = system.cell().matrix();
+    RelaxationReport report;
+    for (;; ++report.steps)
       {
-        system.step(H);
-        if (step % check_every == 0)
+        if (report.steps % check_every == 0)
           {
-            if (system.diagnostics().unbalanced_force_ratio < tolerance)
-              return step + 1;
+            system.compute_forces(); // the next step reuses this force pass
+            const auto d = system.diagnostics();
+            if (d.unbalanced_force_ratio < unbalanced_tolerance &&
+                (kinetic_ratio_tolerance == HUGE_VAL ||
+                 d.kinetic_energy <= kinetic_ratio_tolerance * system.elastic_energy()))
+              {
+                report.converged = true;
+                return report;
+              }
           }
+        if (report.steps == max_steps)
+          return report;
+        system.step(H);
       }
-    return max_steps;
   }
 
   template Packing<2> lattice_gas<2>(std::size_t, double, double, double, uint64_t, double);
@@ -267,7 +277,7 @@ namespace fe2dem::micro
   template Packing<3> tile<3>(const Packing<3> &, int);
 #define FE2DEM_INSTANTIATE(dim, Law)                                                                               \
   template CompactionReport compress_isotropic<dim, Law>(DemSystem<dim, Law> &, const CompactionParameters &);      \
-  template unsigned long    relax<dim, Law>(DemSystem<dim, Law> &, double, unsigned long, unsigned);
+  template RelaxationReport relax<dim, Law>(DemSystem<dim, Law> &, double, unsigned long, unsigned, double);
   FE2DEM_FOR_EACH_SYSTEM(FE2DEM_INSTANTIATE)
 #undef FE2DEM_INSTANTIATE
 } // namespace fe2dem::micro

@@ -1,3 +1,4 @@
+#include <fe2dem/micro/packing.h>
 #include <fe2dem/micro/rve.h>
 
 namespace fe2dem::micro
@@ -43,27 +44,11 @@ namespace fe2dem::micro
             trial_.step(F * H0);
           }
         response.steps = n;
-        const Mat<dim> H = trial_.cell().matrix();
-        response.status  = RveStatus::step_cap_reached;
-        for (unsigned long k = 0; k <= parameters_.max_relaxation_steps; ++k)
-          {
-            if (k % parameters_.check_every == 0)
-              {
-                trial_.compute_forces();
-                const auto   d       = trial_.diagnostics();
-                const double elastic = trial_.elastic_energy();
-                if (d.unbalanced_force_ratio < parameters_.unbalanced_tolerance &&
-                    d.kinetic_energy <= parameters_.kinetic_ratio_tolerance * elastic)
-                  {
-                    response.status = RveStatus::converged;
-                    break;
-                  }
-              }
-            if (k == parameters_.max_relaxation_steps)
-              break;
-            trial_.step(H);
-            ++response.steps;
-          }
+        const RelaxationReport relaxed =
+          relax(trial_, parameters_.unbalanced_tolerance, parameters_.max_relaxation_steps, parameters_.check_every,
+                parameters_.kinetic_ratio_tolerance);
+        response.steps += relaxed.steps;
+        response.status = relaxed.converged ? RveStatus::converged : RveStatus::step_cap_reached;
         trial_.compute_forces();
         response.diagnostics = trial_.diagnostics();
         response.stress      = response.diagnostics.stress;

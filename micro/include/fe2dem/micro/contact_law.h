@@ -56,10 +56,6 @@ namespace fe2dem::micro
   namespace tangent
   {
     inline Vec<2> direction(const Vec<2> &n) { return {-n.y(), n.x()}; }
-    inline double component(const Vec<2> &v, const Vec<2> &n) { return v.dot(direction(n)); }
-    inline Vec<3> component(const Vec<3> &v, const Vec<3> &n) { return v - v.dot(n) * n; }
-    inline Vec<2> to_vector(double ft, const Vec<2> &n) { return ft * direction(n); }
-    inline Vec<3> to_vector(const Vec<3> &ft, const Vec<3> &) { return ft; }
 
     /// h -= k (v - (v.n) n) in components (vn = v.n given): the incremental tangential spring.
     inline void add_spring_increment(double &h, const Vec<2> &v, double, const Vec<2> &n, double k)

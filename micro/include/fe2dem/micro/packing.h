@@ -3,6 +3,7 @@
 
 #include <fe2dem/micro/dem_system.h>
 
+#include <cmath>
 #include <cstdint>
 #include <random>
 #include <string>
@@ -96,8 +97,16 @@ namespace fe2dem::micro
   template <int dim, class Law>
   CompactionReport compress_isotropic(DemSystem<dim, Law> &system, const CompactionParameters &parameters);
 
-  /// Runs at a fixed cell until the unbalanced-force ratio is below the tolerance (or max_steps).
+  struct RelaxationReport
+  {
+    unsigned long steps     = 0;
+    bool          converged = false;
+  };
+
+  /// Runs at a fixed cell until the unbalanced-force ratio is below its tolerance and the kinetic
+  /// energy below kinetic_ratio_tolerance times the elastic energy (checked every check_every steps,
+  /// first before any step), or max_steps.
   template <int dim, class Law>
-  unsigned long relax(DemSystem<dim, Law> &system, double unbalanced_tolerance, unsigned long max_steps,
-                      unsigned check_every = 50);
+  RelaxationReport relax(DemSystem<dim, Law> &system, double unbalanced_tolerance, unsigned long max_steps,
+                         unsigned check_every = 50, double kinetic_ratio_tolerance = HUGE_VAL);
 } // namespace fe2dem::micro
