@@ -55,7 +55,6 @@ namespace fe2dem::micro
 
   namespace tangent
   {
-    inline Vec<2> direction(const Vec<2> &n) { return {-n.y(), n.x()}; }
 
     /// h -= k (v - (v.n) n) in components (vn = v.n given): the incremental tangential spring.
     inline void add_spring_increment(double &h, const Vec<2> &v, double, const Vec<2> &n, double k)
