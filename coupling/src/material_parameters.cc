@@ -118,6 +118,9 @@ namespace fe2dem::coupling
     prm.leave_subsection();
     micro::IntegrationParameters::declare(prm);
     prm.declare_entry("loading steps", "2000", Integer(1), "DEM steps from the converged to the trial strain");
+    prm.declare_entry("loading strain rate", "0", Double(0),
+                      "> 0: instead of loading steps, the steps in which the largest strain component of the "
+                      "increment changes at this rate [1/s] (the same inertial number for every increment)");
     prm.declare_entry("unbalanced force tolerance", "0.01", Double(0), "relaxation ends below this unbalanced-force ratio ...");
     prm.declare_entry("kinetic energy ratio tolerance", "1e-4", Double(0), "... and kinetic/elastic energy below this");
     prm.declare_entry("maximum relaxation steps", "20000", Integer(0), "relaxation cap per evaluation (then 'not converged')");
@@ -166,6 +169,7 @@ namespace fe2dem::coupling
     prm.leave_subsection();
     integration.parse(prm);
     rve.loading_steps           = prm.get_integer("loading steps");
+    rve.loading_strain_rate     = prm.get_double("loading strain rate");
     rve.unbalanced_tolerance    = prm.get_double("unbalanced force tolerance");
     rve.kinetic_ratio_tolerance = prm.get_double("kinetic energy ratio tolerance");
     rve.max_relaxation_steps    = prm.get_integer("maximum relaxation steps");

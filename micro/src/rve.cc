@@ -1,6 +1,8 @@
 #include <fe2dem/micro/packing.h>
 #include <fe2dem/micro/rve.h>
 
+#include <cmath>
+
 namespace fe2dem::micro
 {
   void RveParameters::validate() const
@@ -9,6 +11,16 @@ namespace fe2dem::micro
     require(unbalanced_tolerance > 0.0, "unbalanced force tolerance", unbalanced_tolerance, "> 0");
     require(kinetic_ratio_tolerance > 0.0, "kinetic energy ratio tolerance", kinetic_ratio_tolerance, "> 0");
     require(check_every >= 1, "check every", check_every, ">= 1");
+    require(loading_strain_rate >= 0.0 && std::isfinite(loading_strain_rate), "loading strain rate",
+            loading_strain_rate, ">= 0 (0: loading steps)");
+  }
+
+  unsigned long RveParameters::steps_for(double largest_strain_change, double time_step) const
+  {
+    if (loading_strain_rate <= 0.0)
+      return loading_steps;
+    const double steps = std::ceil(largest_strain_change / (loading_strain_rate * time_step));
+    return steps < 1.0 ? 1ul : steps > 1e12 ? 1000000000000ul : static_cast<unsigned long>(steps);
   }
 
   template <int dim, class Law>
@@ -34,7 +46,7 @@ namespace fe2dem::micro
         const Mat<dim> H0       = system.cell().reference_matrix();
         const Mat<dim> F_start  = system.cell().deformation();
         const Mat<dim> F_target = Mat<dim>::Identity() + 0.5 * (strain + strain.transpose());
-        const auto     n        = parameters_.loading_steps;
+        const auto     n        = parameters_.steps_for((F_target - F_start).cwiseAbs().maxCoeff(), system.time_step());
         for (unsigned long k = 1; k <= n; ++k)
           {
             const Mat<dim> F = F_start + (static_cast<double>(k) / n) * (F_target - F_start);

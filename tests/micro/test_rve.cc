@@ -35,6 +35,41 @@ TEST(Rve, SimpleCubicLatticeUnderUniaxialStrainByHand)
   EXPECT_EQ(response.steps, RveParameters{}.loading_steps); // no relaxation needed
 }
 
+TEST(Rve, LoadingStrainRateSetsTheStepsFromTheLargestStrainChange)
+{
+  // The lattice of the test above (in equilibrium under any uniaxial strain: no relaxation steps),
+  // with a strain rate instead of a step count: ceil(|d eps|_max / (rate dt)) loading steps.
+  const double r = 1e-3, delta = 2e-5, a = 2 * r - delta, kn = 1e5, dt = 1e-6, rate = 0.5;
+  Packing<3>   p;
+  p.cell = PeriodicCell<3>(2.0 * a * Mat<3>::Identity());
+  for (int c = 0; c < 8; ++c)
+    {
+      p.x.push_back(Vec<3>(((c & 1) + 0.5) * a, (((c >> 1) & 1) + 0.5) * a, (((c >> 2) & 1) + 0.5) * a));
+      p.radius.push_back(r);
+    }
+  LinearSpringDashpot::Parameters law;
+  law.kn = kn, law.friction = 0.0;
+  DemSystem<3, LinearSpringDashpot> system(p.cell, p.x, p.radius, law, integration(dt));
+  RveParameters                     rp;
+  rp.loading_strain_rate = rate;
+  Rve<3, LinearSpringDashpot> rve(system, rp);
+  Mat<3>                      strain = Mat<3>::Zero();
+  strain(0, 0)                       = -0.999e-4; // 199.8 steps at this rate
+  strain(1, 1)                       = -0.4e-4;   // the smaller component does not count
+  auto response                      = rve.apply_strain(strain);
+  ASSERT_EQ(response.status, RveStatus::converged) << response.message;
+  EXPECT_EQ(response.steps, 200u); // ceil(0.999e-4 / (0.5 1/s * 1e-6 s))
+  rve.commit();
+  strain(0, 0) = -1.2989e-4; // from the committed state: a change of 2.99e-5, 59.8 steps
+  response     = rve.apply_strain(strain);
+  ASSERT_EQ(response.status, RveStatus::converged) << response.message;
+  EXPECT_EQ(response.steps, 60u);
+  response = rve.apply_strain(rve.committed_strain()); // no change: one step, not zero
+  EXPECT_EQ(response.steps, 1u);
+  rp.loading_strain_rate = -1.0;
+  EXPECT_THROW((Rve<3, LinearSpringDashpot>(system, rp)), std::exception);
+}
+
 TEST(Rve, SameTrialTwiceGivesTheSameAnswerAndCommitMovesOn)
 {
   auto                        packing = dense_packing<2>(200, 1e5, 0.5, 51);

@@ -10,13 +10,17 @@ namespace fe2dem::micro
 {
   struct RveParameters
   {
-    unsigned long loading_steps          = 2000;  ///< DEM steps from the committed to the target strain
+    unsigned long loading_steps          = 2000;  ///< DEM steps from the committed to the target strain ...
+    double        loading_strain_rate    = 0.0;   ///< ... or, when > 0, as many as this rate [1/s] needs
     double        unbalanced_tolerance   = 1e-2;  ///< relaxation ends below this unbalanced-force ratio ...
     double        kinetic_ratio_tolerance = 1e-4; ///< ... and kinetic / elastic energy below this
     unsigned long max_relaxation_steps   = 20000; ///< relaxation cap
     unsigned      check_every            = 50;
 
     void validate() const;
+    /// Loading steps for a change of the deformation gradient: loading_steps, or with a strain rate the
+    /// steps in which its largest component changes at that rate (at least one).
+    unsigned long steps_for(double largest_strain_change, double time_step) const;
   };
 
   enum class RveStatus
