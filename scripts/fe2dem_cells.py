@@ -9,6 +9,24 @@ except ImportError:
     sys.exit("needs VTK for Python (apt-get install python3-vtk9)")
 
 
+def symmetric_eigenvalues(a11, a22, a33, a12, a13, a23):
+    """Eigenvalues of a symmetric 3 x 3 matrix in ascending order, closed form (Smith 1961, Commun. ACM
+    4(4) 168: the trigonometric solution of the characteristic cubic), so that no numpy is needed."""
+    off = a12 * a12 + a13 * a13 + a23 * a23
+    q = (a11 + a22 + a33) / 3
+    p2 = (a11 - q) ** 2 + (a22 - q) ** 2 + (a33 - q) ** 2 + 2 * off
+    if p2 <= 1e-300 * (1 + q * q):
+        return [q, q, q]
+    p = math.sqrt(p2 / 6)
+    b11, b22, b33 = (a11 - q) / p, (a22 - q) / p, (a33 - q) / p
+    b12, b13, b23 = a12 / p, a13 / p, a23 / p
+    det = b11 * (b22 * b33 - b23 * b23) - b12 * (b12 * b33 - b23 * b13) + b13 * (b12 * b23 - b22 * b13)
+    phi = math.acos(max(-1.0, min(1.0, det / 2))) / 3
+    largest = q + 2 * p * math.cos(phi)
+    smallest = q + 2 * p * math.cos(phi + 2 * math.pi / 3)
+    return sorted([smallest, 3 * q - largest - smallest, largest])
+
+
 class Cells:
     """The cells of a .pvtu (all parallel pieces): centres, areas and per-cell field values."""
 
@@ -52,14 +70,11 @@ class Cells:
         if self.dim == 2:
             exx, eyy, exy = self.values("strain_xx"), self.values("strain_yy"), self.values("strain_xy")
             return [math.sqrt((a - b) ** 2 + 4 * c * c) for a, b, c in zip(exx, eyy, exy)]
-        import numpy
         e = {k: self.values("strain_" + k) for k in ("xx", "yy", "zz", "xy", "xz", "yz")}
         out = []
         for c in range(len(self.centres)):
-            t = numpy.array([[e["xx"][c], e["xy"][c], e["xz"][c]], [e["xy"][c], e["yy"][c], e["yz"][c]],
-                             [e["xz"][c], e["yz"][c], e["zz"][c]]])
-            principal = numpy.linalg.eigvalsh(t)
-            out.append(float(principal[-1] - principal[0]))
+            principal = symmetric_eigenvalues(e["xx"][c], e["yy"][c], e["zz"][c], e["xy"][c], e["xz"][c], e["yz"][c])
+            out.append(principal[-1] - principal[0])
         return out
 
     def field(self, name=None):

@@ -146,12 +146,24 @@ PY
 last3=$(ls "$work"/three/solution-*.pvtu | tail -1)
 /usr/bin/python3 "$here/../../scripts/cell-map" "$last3" > cellmap3.txt 2>&1 || fail "cell-map on $last3: $(cat cellmap3.txt)"
 /usr/bin/python3 - cellmap3.txt <<'PY' || fail "cell-map 3D: $(cat cellmap3.txt)"
-import re, sys
-import numpy
+import math, re, sys
 lines = open(sys.argv[1]).read().splitlines()
 mean = float(re.search(r"mean \(([^)]+)\)", lines[0]).group(1))
-E = numpy.array([[-0.003, 0.0005, 0.0], [0.0005, 0.001, 0.0002], [0.0, 0.0002, 0.001]])
-principal = numpy.linalg.eigvalsh(E)
+E = [[-0.003, 0.0005, 0.0], [0.0005, 0.001, 0.0002], [0.0, 0.0002, 0.001]]
+# principal strains by cyclic Jacobi rotations (Golub & Van Loan, sec. 8.5), not the script's closed form
+for sweep in range(20):
+    for p, q in ((0, 1), (0, 2), (1, 2)):
+        if abs(E[p][q]) < 1e-300:
+            continue
+        theta = 0.5 * math.atan2(2 * E[p][q], E[q][q] - E[p][p])
+        c, s = math.cos(theta), math.sin(theta)
+        J = [[float(i == j) for j in range(3)] for i in range(3)]
+        J[p][p] = J[q][q] = c
+        J[p][q], J[q][p] = s, -s
+        EJ = [[sum(E[i][k] * J[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
+        E = [[sum(J[k][i] * EJ[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
+principal = sorted(E[i][i] for i in range(3))
+assert max(abs(E[i][j]) for i in range(3) for j in range(3) if i != j) < 1e-15, E
 expected = principal[-1] - principal[0]
 assert abs(mean - expected) < 1e-6 * expected, (mean, expected)
 assert lines[1].startswith("x-z section at y = 0.025") and lines[2].split() == ["1.00"], lines
