@@ -52,11 +52,14 @@ namespace fe2dem::coupling
                                                           : MaterialStatus::failed;
     a.message = r.message;
     a.work    = static_cast<double>(r.steps);
-    if (a.status != MaterialStatus::failed && r.diagnostics.n_contacts == 0)
+    if (a.status != MaterialStatus::failed && came_apart(r.diagnostics))
       {
         // A packing that came apart carries no stress: never average a zero in silently.
         a.status  = MaterialStatus::failed;
-        a.message = "the RVE lost all its contacts (the packing came apart under tension or dilation)";
+        a.message = r.diagnostics.n_contacts == 0
+                      ? "the RVE lost all its contacts (the packing came apart under tension or dilation)"
+                      : "the RVE came apart: " + std::to_string(r.diagnostics.n_contacts) +
+                          " contacts left, all between isolated pairs (no load-bearing network)";
       }
     return a;
   }

@@ -56,6 +56,14 @@ sed 's/set target strain tensor = -0.01, 0.005, 0.005, 0/set target strain tenso
 out=$("$exe" "$work/path3.prm" 2>&1); rc=$?
 [ $rc -eq 1 ] || fail "3-component strain tensor: exit code $rc"
 echo "$out" | grep -q "target strain tensor" || fail "3-component strain tensor not named: $out"
+# An isotropic extension of 1 % opens every contact of a packing at 100 kPa (overlaps of about 0.2 % of
+# a diameter): the increment says so, the run goes on to the end and counts such increments.
+sed 's/set target strain tensor = -0.01, 0.005, 0.005, 0/set target strain tensor = 0.01, 0, 0, 0.01/' \
+    "$work/path.prm" > "$work/apart.prm"
+"$exe" "$work/apart.prm" > "$work/apart.txt" 2>&1 || fail "strain path that opens the packing failed: $(cat "$work/apart.txt")"
+grep -q "increment 3/3: .*no contacts left" "$work/apart.txt" || fail "opened packing not reported: $(cat "$work/apart.txt")"
+grep -q "of 3 increments ended without contacts" "$work/apart.txt" || fail "increments without contacts not counted"
+grep -q -- "p -0 Pa" "$work/apart.txt" && fail "a negative zero pressure printed"
 # A strain path from a table, with ParaView snapshots: one CSV row per table row, the cell of the
 # last snapshot is F H0 with F = I + the last strain of the table, every particle in every file.
 printf 'eps_xx, eps_xy, eps_yx, eps_yy\n-0.002, 0.001, 0.001, 0.001\n-0.004, 0.002, 0.002, 0.002  # end\n' > "$work/table.csv"
