@@ -9,22 +9,32 @@
 using namespace fe2dem::micro;
 using namespace fe2dem::micro::testing;
 
+namespace
+{
+  /// 8 frictionless spheres of radius r on a simple cubic lattice of spacing a = 2r - delta (periodic).
+  DemSystem<3, LinearSpringDashpot> cubic_lattice(double r, double delta, double kn, double dt)
+  {
+    const double a = 2 * r - delta;
+    Packing<3>   p;
+    p.cell = PeriodicCell<3>(2.0 * a * Mat<3>::Identity());
+    for (int c = 0; c < 8; ++c)
+      {
+        p.x.push_back(Vec<3>(((c & 1) + 0.5) * a, (((c >> 1) & 1) + 0.5) * a, (((c >> 2) & 1) + 0.5) * a));
+        p.radius.push_back(r);
+      }
+    LinearSpringDashpot::Parameters law;
+    law.kn = kn, law.friction = 0.0;
+    return DemSystem<3, LinearSpringDashpot>(p.cell, p.x, p.radius, law, integration(dt));
+  }
+} // namespace
+
 TEST(Rve, SimpleCubicLatticeUnderUniaxialStrainByHand)
 {
   // 8 spheres on a simple cubic lattice (spacing a = 2r - delta), frictionless: stretching x by eps
   // changes the x contacts only, sigma_xx = -k_n (delta - a eps) / a^2 and sigma_yy = -k_n delta /
   // (a^2 (1 + eps)) (the volume grows); the lattice stays in equilibrium, so relaxation is immediate.
   const double r = 1e-3, delta = 2e-5, a = 2 * r - delta, kn = 1e5, eps = -1e-4;
-  Packing<3>   p;
-  p.cell = PeriodicCell<3>(2.0 * a * Mat<3>::Identity());
-  for (int c = 0; c < 8; ++c)
-    {
-      p.x.push_back(Vec<3>(((c & 1) + 0.5) * a, (((c >> 1) & 1) + 0.5) * a, (((c >> 2) & 1) + 0.5) * a));
-      p.radius.push_back(r);
-    }
-  LinearSpringDashpot::Parameters law;
-  law.kn = kn, law.friction = 0.0;
-  DemSystem<3, LinearSpringDashpot> system(p.cell, p.x, p.radius, law, integration(1e-6));
+  const auto   system = cubic_lattice(r, delta, kn, 1e-6);
   Rve<3, LinearSpringDashpot>       rve(system, RveParameters{});
   Mat<3>                            strain = Mat<3>::Zero();
   strain(0, 0)                             = eps;
@@ -39,17 +49,8 @@ TEST(Rve, LoadingStrainRateSetsTheStepsFromTheLargestStrainChange)
 {
   // The lattice of the test above (in equilibrium under any uniaxial strain: no relaxation steps),
   // with a strain rate instead of a step count: ceil(|d eps|_max / (rate dt)) loading steps.
-  const double r = 1e-3, delta = 2e-5, a = 2 * r - delta, kn = 1e5, dt = 1e-6, rate = 0.5;
-  Packing<3>   p;
-  p.cell = PeriodicCell<3>(2.0 * a * Mat<3>::Identity());
-  for (int c = 0; c < 8; ++c)
-    {
-      p.x.push_back(Vec<3>(((c & 1) + 0.5) * a, (((c >> 1) & 1) + 0.5) * a, (((c >> 2) & 1) + 0.5) * a));
-      p.radius.push_back(r);
-    }
-  LinearSpringDashpot::Parameters law;
-  law.kn = kn, law.friction = 0.0;
-  DemSystem<3, LinearSpringDashpot> system(p.cell, p.x, p.radius, law, integration(dt));
+  const double dt = 1e-6, rate = 0.5;
+  const auto   system = cubic_lattice(1e-3, 2e-5, 1e5, dt);
   RveParameters                     rp;
   rp.loading_strain_rate = rate;
   Rve<3, LinearSpringDashpot> rve(system, rp);
