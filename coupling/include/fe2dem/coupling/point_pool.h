@@ -675,36 +675,39 @@ namespace fe2dem::coupling
         return a;
       };
       for (const auto &[k, l] : strain_directions<dim>())
-        for (double h = parameters_.probe_size, tries = 0;; h /= 8, ++tries)
         {
-          const Tensor2<dim> d    = strain_direction<dim>(k, l, h);
-          const auto         plus = probe(d, 1.0);
-          const bool central = parameters_.scheme == FiniteDifference::central;
-          if (plus.status != MaterialStatus::failed && !central)
+          int tries = 0; // probes of h, h/8, h/64
+          for (double h = parameters_.probe_size; ; h /= 8, ++tries)
             {
-              set_tangent_column<dim>(C, k, l, plus.stress, stress, h);
+              const Tensor2<dim> d    = strain_direction<dim>(k, l, h);
+              const auto         plus = probe(d, 1.0);
+              const bool central = parameters_.scheme == FiniteDifference::central;
+              if (plus.status != MaterialStatus::failed && !central)
+                {
+                  set_tangent_column<dim>(C, k, l, plus.stress, stress, h);
+                  break;
+                }
+              const auto minus = probe(d, -1.0);
+              if (plus.status == MaterialStatus::failed && minus.status == MaterialStatus::failed)
+                {
+                  one_sided = true;
+                  if (tries < 2)
+                    continue;
+                  ++stats_.one_sided;
+                  return e.point.affine_tangent();
+                }
+              if (plus.status == MaterialStatus::failed)
+                set_tangent_column<dim>(C, k, l, stress, minus.stress, h), one_sided = true;
+              else if (minus.status == MaterialStatus::failed)
+                set_tangent_column<dim>(C, k, l, plus.stress, stress, h), one_sided = true;
+              else
+                {
+                  set_tangent_column<dim>(C, k, l, plus.stress, minus.stress, 2 * h);
+                  set_tangent_column<dim>(forward, k, l, plus.stress, stress, h);
+                  set_tangent_column<dim>(backward, k, l, stress, minus.stress, h);
+                }
               break;
             }
-          const auto minus = probe(d, -1.0);
-          if (plus.status == MaterialStatus::failed && minus.status == MaterialStatus::failed)
-            {
-              one_sided = true;
-              if (tries < 2)
-                continue;
-              ++stats_.one_sided;
-              return e.point.affine_tangent();
-            }
-          if (plus.status == MaterialStatus::failed)
-            set_tangent_column<dim>(C, k, l, stress, minus.stress, h), one_sided = true;
-          else if (minus.status == MaterialStatus::failed)
-            set_tangent_column<dim>(C, k, l, plus.stress, stress, h), one_sided = true;
-          else
-            {
-              set_tangent_column<dim>(C, k, l, plus.stress, minus.stress, 2 * h);
-              set_tangent_column<dim>(forward, k, l, plus.stress, stress, h);
-              set_tangent_column<dim>(backward, k, l, stress, minus.stress, h);
-            }
-          break;
         }
       if (one_sided)
         ++stats_.one_sided;
