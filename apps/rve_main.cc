@@ -350,16 +350,17 @@ namespace
             if (rp.particle_files_every && (k % rp.particle_files_every == 0 || k == n_increments))
               snapshot(k);
             // the coupling reports such an RVE as failed (coupling/src/dem_rve_material.cc); here the path goes on
-            const bool no_contacts = response.diagnostics.n_contacts == 0;
-            apart += no_contacts;
+            const bool came_apart_now = came_apart<dim>(response.diagnostics);
+            apart += came_apart_now;
             std::printf("  increment %u/%u: %lu DEM steps, %s, p %.4g Pa, q %.4g Pa%s\n", k, n_increments,
                         response.steps, response.status == RveStatus::converged ? "quasi-static" : response.message.c_str(),
                         response.diagnostics.pressure + 0.0, deviatoric_q<dim>(response.stress) + 0.0,
-                        no_contacts ? ", no contacts left (the packing came apart: an FE2 step would be cut back)" : "");
+                        came_apart_now ? ", came apart (no contacts, or only isolated pairs: an FE2 step would be cut back)"
+                                       : "");
             write_file_atomically(rp.output + "/rve.csv", csv.str());
           }
         if (apart > 0)
-          std::printf("%lu of %u increments ended without contacts\n", apart, n_increments);
+          std::printf("%lu of %u increments ended with the packing come apart\n", apart, n_increments);
         std::printf("done in %s: %s/rve.csv\n", format_time(elapsed()).c_str(), rp.output.c_str());
         return;
       }

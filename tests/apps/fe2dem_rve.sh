@@ -61,8 +61,8 @@ echo "$out" | grep -q "target strain tensor" || fail "3-component strain tensor 
 sed 's/set target strain tensor = -0.01, 0.005, 0.005, 0/set target strain tensor = 0.01, 0, 0, 0.01/' \
     "$work/path.prm" > "$work/apart.prm"
 "$exe" "$work/apart.prm" > "$work/apart.txt" 2>&1 || fail "strain path that opens the packing failed: $(cat "$work/apart.txt")"
-grep -q "increment 3/3: .*no contacts left" "$work/apart.txt" || fail "opened packing not reported: $(cat "$work/apart.txt")"
-grep -q "of 3 increments ended without contacts" "$work/apart.txt" || fail "increments without contacts not counted"
+grep -q "increment 3/3: .*came apart (no contacts" "$work/apart.txt" || fail "opened packing not reported: $(cat "$work/apart.txt")"
+grep -q "of 3 increments ended with the packing come apart" "$work/apart.txt" || fail "increments that came apart not counted"
 grep -q -- "p -0 Pa" "$work/apart.txt" && fail "a negative zero pressure printed"
 # A strain path from a table, with ParaView snapshots: one CSV row per table row, the cell of the
 # last snapshot is F H0 with F = I + the last strain of the table, every particle in every file.

@@ -457,7 +457,7 @@ TEST(DemPoint, APackingWithoutALoadBearingNetworkHasComeApart)
   packing.compute_forces();
   const auto jammed = packing.diagnostics();
   EXPECT_GT(jammed.mechanical_coordination, 3.0);
-  EXPECT_FALSE(came_apart<2>(jammed));
+  EXPECT_FALSE(fe2dem::micro::came_apart<2>(jammed));
   using Point = DemPoint<2, fe2dem::micro::LinearSpringDashpot>;
   Point        point(fe2dem::micro::Rve<2, fe2dem::micro::LinearSpringDashpot>(packing, fe2dem::micro::RveParameters{}));
   Tensor2<2>   opened{};
@@ -468,9 +468,9 @@ TEST(DemPoint, APackingWithoutALoadBearingNetworkHasComeApart)
   fe2dem::micro::Diagnostics<2> gas;
   gas.n_contacts              = 1;
   gas.mechanical_coordination = 0.0;
-  EXPECT_TRUE(came_apart<2>(gas));
+  EXPECT_TRUE(fe2dem::micro::came_apart<2>(gas));
   gas.mechanical_coordination = 2.0; // a chain of three: a network, however poor
-  EXPECT_FALSE(came_apart<2>(gas));
+  EXPECT_FALSE(fe2dem::micro::came_apart<2>(gas));
 }
 
 TEST(DemPoint, AStateMovedAsBytesContinuesBitwise)

@@ -18,16 +18,6 @@ namespace dealii
 
 namespace fe2dem::coupling
 {
-  /// An RVE that carries no load-bearing network: no contacts, or only isolated pairs (no particle held
-  /// by two or more contacts, Z_m = 0): a granular gas whose stress is that of a few collisions. Seen
-  /// on prm/rve/dilatant_path_2d.prm once the packing comes apart (Z 0.01-0.025 with Z_m = 0). The
-  /// coupling reports such an answer as failed, never averaged in (issue 5, section 6).
-  template <int dim>
-  bool came_apart(const micro::Diagnostics<dim> &d)
-  {
-    return d.n_contacts == 0 || d.mechanical_coordination <= 0.0;
-  }
-
   struct DemRveParameters
   {
     std::string packing        = "generate"; ///< generate | file
