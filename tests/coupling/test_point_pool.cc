@@ -451,8 +451,7 @@ TEST(VonMisesMaterial, SavedStatesLoadBack)
 TEST(DemPoint, APackingWithoutALoadBearingNetworkHasComeApart)
 {
   // A dense packing at 100 kPa carries its load through a network (Z_m above d + 1 = 3); opened by 1 %
-  // it has no contacts; a gas with one collision left (Z_m = (2 Nc - N1) / (Np - N0 - N1) = 0, as in
-  // prm/rve/dilatant_path_2d.prm past 11.3 %) has come apart as well.
+  // it has no contacts, and the point fails (a gas with isolated pairs: tests/micro/test_rve.cc).
   auto packing = fe2dem::micro::testing::dense_packing<2>(100, 1e5, 0.5, 7);
   packing.compute_forces();
   const auto jammed = packing.diagnostics();
@@ -465,12 +464,6 @@ TEST(DemPoint, APackingWithoutALoadBearingNetworkHasComeApart)
   const auto answer = point.apply(opened);
   EXPECT_EQ(answer.status, MaterialStatus::failed);
   EXPECT_NE(answer.message.find("lost all its contacts"), std::string::npos) << answer.message;
-  fe2dem::micro::Diagnostics<2> gas;
-  gas.n_contacts              = 1;
-  gas.mechanical_coordination = 0.0;
-  EXPECT_TRUE(fe2dem::micro::came_apart<2>(gas));
-  gas.mechanical_coordination = 2.0; // a chain of three: a network, however poor
-  EXPECT_FALSE(fe2dem::micro::came_apart<2>(gas));
 }
 
 TEST(DemPoint, AStateMovedAsBytesContinuesBitwise)

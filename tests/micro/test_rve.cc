@@ -71,6 +71,21 @@ TEST(Rve, LoadingStrainRateSetsTheStepsFromTheLargestStrainChange)
   EXPECT_THROW((Rve<3, LinearSpringDashpot>(system, rp)), std::exception);
 }
 
+TEST(Rve, AGasWithIsolatedPairsHasComeApart)
+{
+  // Z_m = (2 Nc - N1) / (Np - N0 - N1) is 0 when every contact joins two particles with no other
+  // contact: a gas with one collision left, as on prm/rve/dilatant_path_2d.prm past 11.3 %.
+  Diagnostics<2> gas;
+  gas.n_contacts              = 1;
+  gas.mechanical_coordination = 0.0;
+  EXPECT_TRUE(came_apart<2>(gas));
+  gas.n_contacts = 0;
+  EXPECT_TRUE(came_apart<2>(gas));
+  gas.n_contacts              = 2;
+  gas.mechanical_coordination = 2.0; // a chain of three: a network, however poor
+  EXPECT_FALSE(came_apart<2>(gas));
+}
+
 TEST(Rve, SameTrialTwiceGivesTheSameAnswerAndCommitMovesOn)
 {
   auto                        packing = dense_packing<2>(200, 1e5, 0.5, 51);
