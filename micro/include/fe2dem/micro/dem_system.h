@@ -199,12 +199,14 @@ namespace fe2dem::micro
     std::vector<History>  history_;
     std::vector<Rot<dim>> rolling_moment_; ///< per row with rolling resistance, else empty (no stream)
     static constexpr int n_rot = dim == 3 ? 3 : 1;
-    /// Packed per-particle view read by the force pass (64 bytes in 3D).
-    struct Body
+    /// Packed per-particle view read by the force pass: one whole cache line each (64 bytes in 3D).
+    /// Without the alignment every other line was split in two (the vector is 16-byte aligned): the
+    /// 64000-sphere shear ran 7 % slower (micro/README.md).
+    struct alignas(64) Body
     {
       double x[dim], radius, v[dim], inv_mass;
     };
-    struct Accumulator
+    struct alignas(dim == 3 ? 64 : 32) Accumulator
     {
       double f[dim] = {}, t[n_rot] = {};
     };
