@@ -204,17 +204,12 @@ namespace fe2dem::micro
     const auto            offsets = cell_.image_offsets();
     const Mat<dim>        L       = L_;
     const Rot<dim>        w_cell  = spin(L_);
-    // a packed copy of what the pass reads per particle (one cache line in 3D) and one accumulator
-    // line per particle: a contact touches 2-3 lines of particle j instead of 7 arrays
-    bodies_.resize(n);
+    // the packed line of what the pass reads per particle (one cache line in 3D, kept current by the
+    // integration) and one accumulator line per particle: a contact touches 2-3 lines of particle j
+    // instead of 7 arrays
+    if (packed_behind_)
+      refresh_packed();
     accumulators_.assign(n, Accumulator{});
-    for (std::size_t i = 0; i < n; ++i)
-      {
-        Body &bi = bodies_[i];
-        for (int k = 0; k < dim; ++k)
-          bi.x[k] = p_.x[i][k], bi.v[k] = p_.v[i][k];
-        bi.radius = p_.radius[i], bi.inv_mass = p_.inv_mass[i];
-      }
     if constexpr (F::rotation)
       {
         spins_.resize(n);
@@ -401,14 +396,7 @@ namespace fe2dem::micro
             n_slide += out.sliding;
           }
       }
-    for (std::size_t i = 0; i < n; ++i)
-      {
-        for (int k = 0; k < dim; ++k)
-          p_.force[i][k] = acc[i].f[k];
-        if constexpr (F::rotation)
-          for (int k = 0; k < n_rot; ++k)
-            rot_component(p_.torque[i], k) = acc[i].t[k];
-      }
+    particles_behind_ = true; // p_.force and p_.torque follow from the accumulators on demand
     Mat<dim> sigma_sum;
     for (int a = 0; a < dim; ++a)
       for (int b = 0; b < dim; ++b)
@@ -422,6 +410,43 @@ namespace fe2dem::micro
         energy_.dashpot += dissipation.dashpot;
         energy_.rolling += dissipation.rolling;
       }
+  }
+
+  template <int dim, class Law>
+  void DemSystem<dim, Law>::sync_particles() const
+  {
+    if (!particles_behind_)
+      return;
+    for (std::size_t i = 0; i < p_.size(); ++i)
+      {
+        const Body        &b = bodies_[i];
+        const Accumulator &a = accumulators_[i];
+        for (int k = 0; k < dim; ++k)
+          p_.x[i][k] = b.x[k], p_.v[i][k] = b.v[k], p_.force[i][k] = a.f[k];
+        for (int k = 0; k < n_rot; ++k)
+          rot_component(p_.torque[i], k) = a.t[k];
+      }
+    particles_behind_ = false;
+  }
+
+  template <int dim, class Law>
+  void DemSystem<dim, Law>::refresh_packed()
+  {
+    sync_particles(); // nothing is lost if both were written (they are not)
+    const std::size_t n = p_.size();
+    bodies_.resize(n);
+    accumulators_.resize(n);
+    for (std::size_t i = 0; i < n; ++i)
+      {
+        Body        &b = bodies_[i];
+        Accumulator &a = accumulators_[i];
+        for (int k = 0; k < dim; ++k)
+          b.x[k] = p_.x[i][k], b.v[k] = p_.v[i][k], a.f[k] = p_.force[i][k];
+        for (int k = 0; k < n_rot; ++k)
+          a.t[k] = rot_component(p_.torque[i], k);
+        b.radius = p_.radius[i], b.inv_mass = p_.inv_mass[i];
+      }
+    packed_behind_ = false;
   }
 
   template <int dim, class Law>
@@ -456,6 +481,8 @@ namespace fe2dem::micro
     const double   alpha    = integration_.local_damping;
     const bool     damped   = alpha > 0.0;
 
+    if (packed_behind_) // particles() was written since the force pass
+      refresh_packed();
     const std::size_t n = p_.size();
     double            ke = 0.0, local_dissipation = 0.0, max_d2 = 0.0;
     Mat<dim>          kinetic  = Mat<dim>::Zero();
@@ -463,30 +490,38 @@ namespace fe2dem::micro
     double            total_mass = 0.0;
     for (std::size_t i = 0; i < n; ++i)
       {
-        Vec<dim>       f     = p_.force[i];
-        const Vec<dim> v_old = p_.v[i];
+        Body              &b = bodies_[i];
+        const Accumulator &a = accumulators_[i];
+        Vec<dim>           f_contact, v_old;
+        for (int k = 0; k < dim; ++k)
+          f_contact[k] = a.f[k], v_old[k] = b.v[k];
+        Vec<dim> f = f_contact;
         if (damped) // Cundall's local non-viscous damping (Cundall, 1987; PFC manual): f -= alpha |f| sgn(v)
           damp(f, v_old, alpha);
         const Vec<dim> v_new = v_old + (dt * p_.inv_mass[i]) * f;
         if constexpr (F::energy)
           if (damped)
-            local_dissipation -= (f - p_.force[i]).dot(0.5 * (v_old + v_new)) * dt;
-        p_.v[i] = v_new;
+            local_dissipation -= (f - f_contact).dot(0.5 * (v_old + v_new)) * dt;
         p_.s[i] += dt * (H_mid_inv * v_new); // s' = H^{-1} v~ (x = H s, x' = L x + v~)
-        p_.x[i] = H_next * p_.s[i];
+        const Vec<dim> x_new = H_next * p_.s[i];
+        for (int k = 0; k < dim; ++k)
+          b.v[k] = v_new[k], b.x[k] = x_new[k];
         const Vec<dim> d = H_next * (p_.s[i] - s_ref_[i]);
         max_d2           = std::max(max_d2, d.squaredNorm());
         ke += 0.5 * p_.mass[i] * v_new.squaredNorm();
         if constexpr (F::rotation)
           {
-            Rot<dim>       t     = p_.torque[i];
+            Rot<dim> t_contact;
+            for (int k = 0; k < n_rot; ++k)
+              rot_component(t_contact, k) = a.t[k];
+            Rot<dim>       t     = t_contact;
             const Rot<dim> w_old = p_.omega[i];
             if (damped)
               damp(t, w_old, alpha);
             const Rot<dim> w_new = w_old + (dt * p_.inv_inertia[i]) * t;
             if constexpr (F::energy)
               if (damped)
-                local_dissipation -= dot_rot(t - p_.torque[i], 0.5 * (w_old + w_new)) * dt;
+                local_dissipation -= dot_rot(t - t_contact, 0.5 * (w_old + w_new)) * dt;
             p_.omega[i] = w_new;
             ke += 0.5 / p_.inv_inertia[i] * squared_norm(w_new);
           }
@@ -503,6 +538,7 @@ namespace fe2dem::micro
     L_                   = L_new;
     max_displacement_sq_ = max_d2;
     kinetic_energy_      = ke;
+    particles_behind_    = true; // p_.x and p_.v follow from the packed lines on demand
     if constexpr (F::energy)
       energy_.local_damping += local_dissipation;
     if constexpr (F::kinetic_stress)
@@ -518,6 +554,7 @@ namespace fe2dem::micro
   {
     if (!std::isfinite(kinetic_energy_))
       {
+        sync_particles();
         for (std::size_t i = 0; i < p_.size(); ++i)
           if (!p_.v[i].allFinite() || !p_.x[i].allFinite() || !std::isfinite(squared_norm(p_.omega[i])))
             {
@@ -532,6 +569,7 @@ namespace fe2dem::micro
     const double supplied = energy_.initial + std::abs(energy_.boundary_work);
     if (kinetic_energy_ > integration_.runaway_factor * supplied && kinetic_energy_ > 0.0)
       {
+        sync_particles();
         std::size_t fastest = 0;
         for (std::size_t i = 1; i < p_.size(); ++i)
           if (p_.v[i].squaredNorm() * p_.mass[i] > p_.v[fastest].squaredNorm() * p_.mass[fastest])
@@ -560,6 +598,8 @@ namespace fe2dem::micro
   {
     using IVec        = Eigen::Matrix<int, dim, 1>;
     const std::size_t n = p_.size();
+    sync_particles(); // the permutation and the new positions are written to p_
+    packed_behind_ = true;
     // 1. wrap reduced positions into [0,1); contacts keep their identity through the image shift
     std::vector<IVec> wrap(n);
     for (std::size_t i = 0; i < n; ++i)
@@ -649,6 +689,7 @@ namespace fe2dem::micro
   template <class Visitor>
   void DemSystem<dim, Law>::for_each_touching(Visitor &&visit) const
   {
+    sync_particles();
     const auto offsets = cell_.image_offsets();
     for (std::size_t c = 0; c < pairs_.size(); ++c)
       {
@@ -694,6 +735,7 @@ namespace fe2dem::micro
     d.stress   = stress();
     d.pressure = -d.stress.trace() / dim;
     d.fabric   = Mat<dim>::Zero();
+    sync_particles();
     std::vector<unsigned>    count(p_.size(), 0);
     double                   sum_fn = 0.0;
     for_each_touching([&](uint32_t i, uint32_t j, const Vec<dim> &, const Vec<dim> &n, double overlap, double r_eff) {
@@ -730,6 +772,7 @@ namespace fe2dem::micro
   template <int dim, class Law>
   double DemSystem<dim, Law>::kinetic_energy() const
   {
+    sync_particles();
     double ke = 0.0;
     for (std::size_t i = 0; i < p_.size(); ++i)
       ke += 0.5 * p_.mass[i] * p_.v[i].squaredNorm() + 0.5 / p_.inv_inertia[i] * squared_norm(p_.omega[i]);
@@ -739,6 +782,7 @@ namespace fe2dem::micro
   template <int dim, class Law>
   double DemSystem<dim, Law>::elastic_energy() const
   {
+    sync_particles();
     const auto     offsets   = cell_.image_offsets();
     const Rot<dim> no_moment = RotationTraits<dim>::zero();
     double         e         = 0.0;
@@ -775,7 +819,8 @@ namespace fe2dem::micro
   template <int dim, class Law>
   void DemSystem<dim, Law>::zero_velocities()
   {
-    energy_.removed += kinetic_energy();
+    energy_.removed += kinetic_energy(); // brings p_ up to date
+    packed_behind_ = true;
     std::fill(p_.v.begin(), p_.v.end(), Vec<dim>::Zero());
     std::fill(p_.omega.begin(), p_.omega.end(), RotationTraits<dim>::zero());
     kinetic_energy_ = 0.0;

@@ -98,8 +98,20 @@ namespace fe2dem::micro
     // --- state
     const PeriodicCell<dim>   &cell() const { return cell_; }
     PeriodicCell<dim>         &cell() { return cell_; }
-    const Particles<dim>      &particles() const { return p_; }
-    Particles<dim>            &particles() { return p_; }
+    /// The particle arrays, brought up to date with the packed copies the steps work on. A mutable
+    /// reference may be written (velocities, say) until the next step; the packed copies are refreshed
+    /// from it then.
+    const Particles<dim> &particles() const
+    {
+      sync_particles();
+      return p_;
+    }
+    Particles<dim> &particles()
+    {
+      sync_particles();
+      packed_behind_ = true;
+      return p_;
+    }
     const PairList            &pairs() const { return pairs_; }
     const std::vector<History> &histories() const { return history_; }
     /// Rolling-resistance moments per contact row (empty without rolling resistance).
@@ -153,6 +165,8 @@ namespace fe2dem::micro
     template <class Visitor>
     void visit_state(Visitor &&visit)
     {
+      sync_particles();
+      packed_behind_ = true; // a load writes p_
       Mat<dim> H0 = cell_.reference_matrix(), F = cell_.deformation(), H = cell_.matrix();
       visit("cell/reference", H0);
       visit("cell/deformation", F);
@@ -185,10 +199,18 @@ namespace fe2dem::micro
     template <class F>
     void integrate(const Mat<dim> &H_next);
     void check_finite_and_bounded() const;
+    /// p_.x, p_.v, p_.force, p_.torque from the packed copies, when these are newer.
+    void sync_particles() const;
+    /// The packed copies (positions, velocities, last forces) from p_, when p_ is newer.
+    void refresh_packed();
     bool needs_rebuild(const Mat<dim> &H) const;
 
     PeriodicCell<dim>     cell_;
-    Particles<dim>        p_;
+    /// Between steps the packed copies below hold the current x, v and the last forces, torques; p_'s
+    /// arrays of these follow on demand (sync_particles), so that a step streams each of them once.
+    mutable Particles<dim> p_;
+    mutable bool           particles_behind_ = false; ///< p_.x, v, force, torque older than the packed copies
+    bool                   packed_behind_    = true;  ///< the packed copies older than p_
     LawParameters         law_;
     IntegrationParameters integration_;
 
@@ -199,7 +221,8 @@ namespace fe2dem::micro
     std::vector<History>  history_;
     std::vector<Rot<dim>> rolling_moment_; ///< per row with rolling resistance, else empty (no stream)
     static constexpr int n_rot = dim == 3 ? 3 : 1;
-    /// Packed per-particle view read by the force pass: one whole cache line each (64 bytes in 3D).
+    /// Packed per-particle line read by the force pass and updated by the integration: one whole cache
+    /// line each (64 bytes in 3D).
     /// Without the alignment every other line was split in two (the vector is 16-byte aligned): the
     /// 64000-sphere shear ran 7 % slower (micro/README.md).
     struct alignas(64) Body
