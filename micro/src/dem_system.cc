@@ -211,11 +211,13 @@ namespace fe2dem::micro
       refresh_packed();
     accumulators_.assign(n, Accumulator{});
     if constexpr (F::rotation)
-      {
-        spins_.resize(n);
-        for (std::size_t i = 0; i < n; ++i)
-          spins_[i] = p_.omega[i] + w_cell;
-      }
+      if (!spins_current_ || !(spins_cell_ == w_cell)) // else the integration wrote them
+        {
+          spins_.resize(n);
+          for (std::size_t i = 0; i < n; ++i)
+            spins_[i] = p_.omega[i] + w_cell;
+          spins_current_ = true, spins_cell_ = w_cell;
+        }
     const Body *const     body  = bodies_.data();
     const Rot<dim> *const spins = spins_.data();
     Accumulator *const    acc   = accumulators_.data();
@@ -447,6 +449,7 @@ namespace fe2dem::micro
         b.radius = p_.radius[i], b.inv_mass = p_.inv_mass[i];
       }
     packed_behind_ = false;
+    spins_current_ = false; // p_.omega may have been written too
   }
 
   template <int dim, class Law>
@@ -480,10 +483,13 @@ namespace fe2dem::micro
     const Mat<dim> L_new    = (H_next - H_now) * H_mid_inv / dt;
     const double   alpha    = integration_.local_damping;
     const bool     damped   = alpha > 0.0;
+    const Rot<dim> w_cell_next = spin(L_new); // the next force pass reads omega~ + cell spin
 
     if (packed_behind_) // particles() was written since the force pass
       refresh_packed();
     const std::size_t n = p_.size();
+    if constexpr (F::rotation)
+      spins_.resize(n);
     double            ke = 0.0, local_dissipation = 0.0, max_d2 = 0.0;
     Mat<dim>          kinetic  = Mat<dim>::Zero();
     Vec<dim>          momentum = Vec<dim>::Zero();
@@ -498,7 +504,7 @@ namespace fe2dem::micro
         Vec<dim> f = f_contact;
         if (damped) // Cundall's local non-viscous damping (Cundall, 1987; PFC manual): f -= alpha |f| sgn(v)
           damp(f, v_old, alpha);
-        const Vec<dim> v_new = v_old + (dt * p_.inv_mass[i]) * f;
+        const Vec<dim> v_new = v_old + (dt * b.inv_mass) * f;
         if constexpr (F::energy)
           if (damped)
             local_dissipation -= (f - f_contact).dot(0.5 * (v_old + v_new)) * dt;
@@ -523,6 +529,7 @@ namespace fe2dem::micro
               if (damped)
                 local_dissipation -= dot_rot(t - t_contact, 0.5 * (w_old + w_new)) * dt;
             p_.omega[i] = w_new;
+            spins_[i]   = w_new + w_cell_next;
             ke += 0.5 / p_.inv_inertia[i] * squared_norm(w_new);
           }
         if constexpr (F::kinetic_stress)
@@ -539,6 +546,8 @@ namespace fe2dem::micro
     max_displacement_sq_ = max_d2;
     kinetic_energy_      = ke;
     particles_behind_    = true; // p_.x and p_.v follow from the packed lines on demand
+    spins_current_       = F::rotation;
+    spins_cell_          = w_cell_next;
     if constexpr (F::energy)
       energy_.local_damping += local_dissipation;
     if constexpr (F::kinetic_stress)

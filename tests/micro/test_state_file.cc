@@ -99,3 +99,40 @@ TEST(StateFile, WrongOrDamagedFilesAreRejected)
     }
   std::remove(path.c_str());
 }
+
+// Between steps the engine works on packed copies of x, v and the forces (dem_system.h), and keeps the
+// spins omega~ + cell spin the integration wrote. Velocities and spins written through particles(), or
+// zeroed, must reach the next step exactly as if the system had been loaded with them: the reference
+// is a fresh system loaded from a file saved right after the write.
+TEST(StateFile, VelocitiesWrittenBetweenStepsReachTheNextStep)
+{
+  for (const bool zero : {false, true})
+    {
+      auto           a  = dense_packing<3>(200, 1e5, 0.5, 35, true, 0.1);
+      const Mat<3>   H0 = a.cell().matrix();
+      shear(a, H0, 1, 300); // the spins of the integration are in use, with a spinning cell
+      if (zero)
+        a.zero_velocities();
+      else
+        for (std::size_t i = 0; i < a.n_particles(); ++i)
+          {
+            a.particles().v[i]     = 1e-3 * Vec<3>(std::sin(i), std::cos(i), 0.5);
+            a.particles().omega[i] = Vec<3>(20.0 * std::cos(3.0 * i), 10.0, -5.0);
+          }
+      const std::string path = ::testing::TempDir() + "state_written_" + std::to_string(zero) + ".h5";
+      save_state(path, a);
+      Packing<3> other = lattice_gas<3>(10, 0.9e-3, 1.1e-3, 0.05, 99, 1.0);
+      DemSystem<3, LinearSpringDashpot> b(other.cell, other.x, other.radius, a.law_parameters(),
+                                          a.integration_parameters());
+      load_state(path, b);
+      std::remove(path.c_str());
+      shear(a, H0, 300, 320);
+      shear(b, H0, 300, 320);
+      for (std::size_t i = 0; i < a.n_particles(); ++i)
+        {
+          ASSERT_EQ(a.particles().v[i], b.particles().v[i]) << "particle " << i << (zero ? " (zeroed)" : "");
+          ASSERT_EQ(a.particles().omega[i], b.particles().omega[i]) << "particle " << i;
+        }
+      EXPECT_EQ(a.stress(), b.stress());
+    }
+}

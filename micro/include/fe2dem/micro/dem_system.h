@@ -236,6 +236,8 @@ namespace fe2dem::micro
     std::vector<Body>        bodies_;
     std::vector<Accumulator> accumulators_;
     std::vector<Rot<dim>>    spins_; ///< omega~ + cell spin
+    Rot<dim>                 spins_cell_    = RotationTraits<dim>::zero(); ///< the cell spin in spins_
+    bool                     spins_current_ = false; ///< spins_ = p_.omega + spins_cell_
     std::vector<Vec<dim>> s_ref_;   ///< reduced positions at the last rebuild
     Mat<dim>             H_ref_;    ///< cell at the last rebuild
     double               skin_ = 0, max_radius_ = 0;
