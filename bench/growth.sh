@@ -4,7 +4,9 @@
 # machine's speed drifts by 15-30 % over minutes, so each round runs N = 1000, N = 64000, N = 1000
 # back to back and takes the ratio within the round (over the mean of the two small runs); the median
 # over the rounds is the figure to quote, and the ratio of the fastest runs of each size a check.
-#   usage: bench/growth.sh [ROUNDS=8] [CORE=1]      (about 20 s a round; builds first)
+# Both sizes shear the same path, 1000 steps (gamma = 0.01): the replicas are the same packing, so that
+# only the size differs (a longer small run would reach another state, with other contact counts).
+#   usage: bench/growth.sh [ROUNDS=8] [CORE=1]      (about 15 s a round; builds first)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 rounds=${1:-8}; core=${2:-1}
@@ -16,7 +18,7 @@ cost() { # tile steps -> ns per particle-step
 }
 ratios=(); smalls=(); larges=()
 for r in $(seq "$rounds"); do
-  before=$(cost 1 40000); large=$(cost 4 1000); after=$(cost 1 40000)
+  before=$(cost 1 1000); large=$(cost 4 1000); after=$(cost 1 1000)
   ratio=$(python3 -c "print(f'{2 * $large / ($before + $after):.3f}')")
   ratios+=("$ratio"); smalls+=("$before" "$after"); larges+=("$large")
   printf 'round %d: N = 1000 %.1f / %.1f ns, N = 64000 %.1f ns per particle-step, ratio %s\n' \
