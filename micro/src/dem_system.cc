@@ -434,7 +434,7 @@ namespace fe2dem::micro
   template <int dim, class Law>
   void DemSystem<dim, Law>::refresh_packed()
   {
-    sync_particles(); // nothing is lost if both were written (they are not)
+    sync_particles(); // p_ first takes whatever the packed copies hold newer
     const std::size_t n = p_.size();
     bodies_.resize(n);
     accumulators_.resize(n);

@@ -208,6 +208,7 @@ namespace fe2dem::micro
     PeriodicCell<dim>     cell_;
     /// Between steps the packed copies below hold the current x, v and the last forces, torques; p_'s
     /// arrays of these follow on demand (sync_particles), so that a step streams each of them once.
+    /// The const accessors therefore write p_: one system is not for concurrent readers.
     mutable Particles<dim> p_;
     mutable bool           particles_behind_ = false; ///< p_.x, v, force, torque older than the packed copies
     bool                   packed_behind_    = true;  ///< the packed copies older than p_
