@@ -42,59 +42,31 @@ namespace fe2dem::micro
     return index;
   }
 
-
-  // Skilling, "Programming the Hilbert curve", AIP Conf. Proc. 707 (2004) 381: the coordinates are
-  // turned in place into the "transposed" Hilbert index, whose bits, read across the coordinates from
-  // the most significant down, are the index.
-  template <int dim>
-  uint64_t hilbert_key(const Eigen::Matrix<int, dim, 1> &c, int bits)
+  namespace
   {
-    uint32_t x[dim];
-    for (int k = 0; k < dim; ++k)
-      x[k] = static_cast<uint32_t>(c[k]);
-    const uint32_t top = 1u << (bits - 1);
-    for (uint32_t q = top; q > 1; q >>= 1) // inverse undo
-      {
-        const uint32_t p = q - 1;
+    /// Interleaves the bits of the cell coordinates (Morton / Z order): cells close in space get close
+    /// keys in every direction, not only along the fastest axis as in row-major order.
+    template <int dim>
+    uint64_t morton_key(const Eigen::Matrix<int, dim, 1> &c)
+    {
+      uint64_t key = 0;
+      for (int bit = 0; bit < 21; ++bit)
         for (int k = 0; k < dim; ++k)
-          if (x[k] & q)
-            x[0] ^= p; // invert
-          else
-            {
-              const uint32_t t = (x[0] ^ x[k]) & p; // exchange
-              x[0] ^= t, x[k] ^= t;
-            }
-      }
-    for (int k = 1; k < dim; ++k) // Gray encode
-      x[k] ^= x[k - 1];
-    uint32_t t = 0;
-    for (uint32_t q = top; q > 1; q >>= 1)
-      if (x[dim - 1] & q)
-        t ^= q - 1;
-    for (int k = 0; k < dim; ++k)
-      x[k] ^= t;
-    uint64_t key = 0;
-    for (int bit = bits - 1; bit >= 0; --bit)
-      for (int k = 0; k < dim; ++k)
-        key = (key << 1) | ((x[k] >> bit) & 1u);
-    return key;
-  }
-  template uint64_t hilbert_key<2>(const Eigen::Matrix<int, 2, 1> &, int);
-  template uint64_t hilbert_key<3>(const Eigen::Matrix<int, 3, 1> &, int);
+          key |= static_cast<uint64_t>((c[k] >> bit) & 1) << (dim * bit + k);
+      return key;
+    }
+  } // namespace
 
   template <int dim>
   std::vector<uint32_t> LinkedCells<dim>::spatial_order(const std::vector<Vec<dim>> &s) const
   {
     std::vector<std::pair<uint64_t, uint32_t>> keyed(s.size());
     Eigen::Matrix<int, dim, 1>                 c;
-    int                                        bits = 1; // 2^bits >= the cells along every axis
-    while ((1 << bits) < n_.maxCoeff())
-      ++bits;
     for (std::size_t p = 0; p < s.size(); ++p)
       {
         for (int k = 0; k < dim; ++k)
           c[k] = std::min(std::max(static_cast<int>(s[p][k] * n_[k]), 0), n_[k] - 1);
-        keyed[p] = {hilbert_key<dim>(c, bits), static_cast<uint32_t>(p)};
+        keyed[p] = {morton_key<dim>(c), static_cast<uint32_t>(p)};
       }
     std::sort(keyed.begin(), keyed.end());
     std::vector<uint32_t> order(s.size());

@@ -5,8 +5,6 @@
 
 #include <gtest/gtest.h>
 
-#include <algorithm>
-
 using namespace fe2dem::micro;
 
 TEST(PeriodicCell, WidthsOfShearedSquare)
@@ -126,34 +124,3 @@ TEST(LinkedCells, RefusesACellThinnerThanTheCutoff)
       EXPECT_NE(std::string(e.what()).find("too thin"), std::string::npos);
     }
 }
-
-// The spatial re-sort orders cells along the Hilbert curve (Skilling 2004): over a full 2^bits grid
-// the keys are 0 .. 2^(dim bits) - 1, each once, and cells with consecutive keys share a face (the
-// defining property of the curve; the Morton order it replaced jumps between distant cells).
-template <int dim>
-void check_hilbert_walk(int bits)
-{
-  const int                                         side = 1 << bits;
-  std::vector<std::pair<uint64_t, Eigen::Matrix<int, dim, 1>>> cells;
-  Eigen::Matrix<int, dim, 1>                        c = Eigen::Matrix<int, dim, 1>::Zero();
-  for (int n = 0; n < (dim == 2 ? side * side : side * side * side); ++n)
-    {
-      int rest = n;
-      for (int k = 0; k < dim; ++k)
-        c[k] = rest % side, rest /= side;
-      cells.emplace_back(hilbert_key<dim>(c, bits), c);
-    }
-  std::sort(cells.begin(), cells.end(), [](const auto &a, const auto &b) { return a.first < b.first; });
-  for (std::size_t n = 0; n < cells.size(); ++n)
-    {
-      ASSERT_EQ(cells[n].first, n) << "keys are not a bijection onto 0 .. 2^(dim bits) - 1";
-      if (n > 0)
-        {
-          ASSERT_EQ((cells[n].second - cells[n - 1].second).cwiseAbs().sum(), 1)
-            << "key " << n << ": cell " << cells[n].second.transpose() << " after " << cells[n - 1].second.transpose();
-        }
-    }
-}
-
-TEST(LinkedCells, HilbertKeysWalkFromFaceNeighbourToFaceNeighbour2D) { check_hilbert_walk<2>(4); }
-TEST(LinkedCells, HilbertKeysWalkFromFaceNeighbourToFaceNeighbour3D) { check_hilbert_walk<3>(3); }

@@ -31,7 +31,7 @@ namespace fe2dem::micro
     uint32_t cell_of(const Vec<dim> &s) const;
     uint32_t n_cells() const { return n_total_; }
 
-    /// Order of the particles by the Hilbert key of their cell: memory order follows space.
+    /// Order of the particles by the Morton (Z-order) key of their cell: memory order follows space.
     std::vector<uint32_t> spatial_order(const std::vector<Vec<dim>> &s) const;
 
     /// Every pair (i < j, image) with |x_j + H n - x_i| < r_i + r_j + skin. s must be wrapped into [0,1).
@@ -43,12 +43,6 @@ namespace fe2dem::micro
     uint32_t                   n_total_;
     double                     cutoff_;
   };
-
-  /// Position of cell c (coordinates below 2^bits, dim * bits <= 64) along the Hilbert curve through
-  /// the 2^bits grid: consecutive keys are face neighbours, so that a key order keeps space together
-  /// with fewer long jumps than the Morton order.
-  template <int dim>
-  uint64_t hilbert_key(const Eigen::Matrix<int, dim, 1> &c, int bits);
 
   /// All-pairs reference search over every periodic image (tests only: O(N^2)).
   template <int dim>
