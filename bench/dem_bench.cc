@@ -4,11 +4,13 @@
 // Only the shear loop is timed. --json prints one JSON object.
 #include <fe2dem/micro/packing.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <iostream>
 #include <string>
+#include <vector>
 
 using namespace fe2dem::micro;
 
@@ -23,6 +25,7 @@ namespace
     std::string   gas, dump;
     bool          json = false;
     double        skin = 0.2;
+    int           growth = 0; ///< with K > 1: N and its K^dim replicas stepped in turn in this process
   };
 
   [[noreturn]] void usage(const char *why)
@@ -33,7 +36,9 @@ namespace
                  "  --tile K   compact N particles, then shear the K^dim periodic replicas (N K^dim particles)\n"
                  "  --gas FILE start from a peer gas file (../shared/peers/common/gen_init.py) instead\n"
                  "  --lammps-dump FILE  shear the peers' compacted LAMMPS state (no compaction)\n"
-                 "  --skin S   Verlet skin over the smallest radius for the shear (default 0.2)\n",
+                 "  --skin S   Verlet skin over the smallest radius for the shear (default 0.2)\n"
+                 "  --growth K cost per particle-step of the K^dim replicas over that of N: both shear the same\n"
+                 "             S steps in alternating slices of equal work, so that both see the same machine\n",
                  why);
     std::exit(2);
   }
@@ -65,6 +70,8 @@ namespace
               o.dump = value();
             else if (arg == "--skin")
               o.skin = std::stod(value());
+            else if (arg == "--growth")
+              o.growth = std::stoi(value());
             else if (arg == "--json")
               o.json = true;
             else if (arg == "--help" || arg == "-h")
@@ -79,9 +86,75 @@ namespace
       }
     if (o.dim != 2 && o.dim != 3)
       usage("--dim must be 2 or 3");
-    if (o.n < 2 || o.tile < 1 || o.steps < 1)
-      usage("--n >= 2, --tile >= 1, --steps >= 1");
+    if (o.n < 2 || o.tile < 1 || o.steps < 1 || o.growth < 0 || o.growth == 1)
+      usage("--n >= 2, --tile >= 1, --steps >= 1, --growth >= 2");
+    if (o.growth > 0 && o.tile > 1)
+      usage("--growth K tiles the packing itself: no --tile with it");
     return o;
+  }
+
+  double seconds_since(std::chrono::steady_clock::time_point t0)
+  {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+
+  /// --growth: the large system shears its S steps in slices of 10; after each slice the small one runs
+  /// as many particle-steps, along the same S-step path (restarted from a copy of its start whenever
+  /// it reaches the end), so that each slice pair sees the same machine: its time ratio is the growth.
+  template <int dim, class Path>
+  int growth(const Options &o, DemSystem<dim, LinearSpringDashpot> small, DemSystem<dim, LinearSpringDashpot> large,
+             const Path &path)
+  {
+    using System                 = DemSystem<dim, LinearSpringDashpot>;
+    using Clock                  = std::chrono::steady_clock;
+    const System       start     = small;
+    const auto         H0_small  = small.cell().matrix(), H0_large = large.cell().matrix();
+    const unsigned long per_step = large.n_particles() / small.n_particles(); // small steps per large step
+    constexpr unsigned long slice = 10;
+    unsigned long       k_small = 0, restarts = 0;
+    double              t_small = 0.0, t_large = 0.0;
+    std::vector<double> ratios;
+    for (unsigned long k0 = 0; k0 < o.steps; k0 += slice)
+      {
+        const unsigned long k1 = std::min(o.steps, k0 + slice);
+        const auto          t0 = Clock::now();
+        for (unsigned long k = k0 + 1; k <= k1; ++k)
+          large.step(path(k) * H0_large);
+        const double dt_large = seconds_since(t0);
+        double       dt_small = 0.0;
+        for (unsigned long left = (k1 - k0) * per_step; left > 0;)
+          {
+            if (k_small == o.steps) // copying is not timed
+              small = start, k_small = 0, ++restarts;
+            const unsigned long run = std::min(left, o.steps - k_small);
+            const auto          t1  = Clock::now();
+            for (unsigned long m = 0; m < run; ++m)
+              small.step(path(++k_small) * H0_small);
+            dt_small += seconds_since(t1);
+            left -= run;
+          }
+        t_large += dt_large, t_small += dt_small;
+        ratios.push_back(dt_large / dt_small); // equal particle-steps
+      }
+    std::sort(ratios.begin(), ratios.end());
+    auto quantile = [&](double q) { return ratios[static_cast<std::size_t>(q * (ratios.size() - 1) + 0.5)]; };
+    const double particle_steps = static_cast<double>(large.n_particles()) * o.steps;
+    const double ns_small = 1e9 * t_small / particle_steps, ns_large = 1e9 * t_large / particle_steps;
+    large.compute_forces();
+    const double sigma_xy = large.diagnostics().stress(0, 1);
+    if (o.json)
+      std::printf("{\"dim\": %d, \"n_small\": %zu, \"n_large\": %zu, \"n_steps\": %lu, \"slices\": %zu, "
+                  "\"small_restarts\": %lu, \"ns_per_particle_step_small\": %.2f, "
+                  "\"ns_per_particle_step_large\": %.2f, \"growth\": %.4f, \"growth_slice_median\": %.4f, "
+                  "\"growth_slice_q1\": %.4f, \"growth_slice_q3\": %.4f, \"sigma_xy_large\": %.2f}\n",
+                  dim, small.n_particles(), large.n_particles(), o.steps, ratios.size(), restarts,
+                  ns_small, ns_large, t_large / t_small, quantile(0.5), quantile(0.25), quantile(0.75), sigma_xy);
+    else
+      std::printf("growth: N = %zu %.1f ns, N = %zu %.1f ns per particle-step: %.3f (median over %zu slices "
+                  "%.3f, quartiles %.3f-%.3f); large sigma_xy = %.1f Pa after %lu steps\n",
+                  small.n_particles(), ns_small, large.n_particles(), ns_large, t_large / t_small, ratios.size(),
+                  quantile(0.5), quantile(0.25), quantile(0.75), sigma_xy, o.steps);
+    return 0;
   }
 
   template <int dim>
@@ -130,20 +203,30 @@ namespace
     integration.local_damping = 0.0;
     integration.skin_ratio    = o.skin;
     law.friction              = 0.5;
-    System shear(dense.cell, dense.x, dense.radius, law, integration);
-    shear.step(shear.cell().matrix()); // settle one step so that contacts are counted
+    auto sheared = [&](const Packing<dim> &packing) {
+      System system(packing.cell, packing.x, packing.radius, law, integration);
+      system.step(system.cell().matrix()); // settle one step so that contacts are counted
+      return system;
+    };
+    // isochoric simple shear: H(t) = (I + gamma_dot t e_x (x) e_y) H0, evaluated from the path
+    const double gamma_dot = 0.2 / (20000 * dt);
+    auto         path      = [&](unsigned long k) {
+      Mat<dim> F = Mat<dim>::Identity();
+      F(0, 1)    = gamma_dot * dt * k;
+      return F;
+    };
+    if (o.growth > 1)
+      return growth(o, sheared(dense), sheared(tile(dense, o.growth)), path);
+
+    System       shear        = sheared(dense);
     const double prep_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_prep).count();
 
-    // isochoric simple shear: H(t) = (I + gamma_dot t e_x (x) e_y) H0, evaluated from the path
-    const double   gamma_dot = 0.2 / (20000 * dt);
-    const Mat<dim> H0        = shear.cell().matrix();
-    double         contacts  = 0.0;
-    const auto     t0        = std::chrono::steady_clock::now();
+    const Mat<dim> H0       = shear.cell().matrix();
+    double         contacts = 0.0;
+    const auto     t0       = std::chrono::steady_clock::now();
     for (unsigned long k = 1; k <= o.steps; ++k)
       {
-        Mat<dim> F = Mat<dim>::Identity();
-        F(0, 1)    = gamma_dot * dt * k;
-        shear.step(F * H0);
+        shear.step(path(k) * H0);
         contacts += shear.n_touching();
       }
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -1,32 +1,25 @@
 #!/usr/bin/env bash
 # Cost per particle-step at N = 64000 (4^3 tiles of the compacted N = 1000 packing) over N = 1000, on
-# one pinned core (issue "Foundation and the periodic DEM engine": the target is less than 1.2). The
-# machine's speed drifts by 15-30 % over minutes, so each round runs N = 1000, N = 64000, N = 1000
-# back to back and takes the ratio within the round (over the mean of the two small runs); the median
-# over the rounds is the figure to quote, and the ratio of the fastest runs of each size a check.
-# Both sizes shear the same path, 1000 steps (gamma = 0.01): the replicas are the same packing, so that
-# only the size differs (a longer small run would reach another state, with other contact counts).
-#   usage: bench/growth.sh [ROUNDS=8] [CORE=1]      (about 15 s a round; builds first)
+# one pinned core (issue "Foundation and the periodic DEM engine": the target is less than 1.2).
+# The machine's speed drifts by 15-100 % over seconds to minutes, so both sizes run in one process
+# (fe2dem-bench-dem --growth 4): the large one shears in slices of 10 steps, the small one runs as many
+# particle-steps after each slice, both along the same 1000-step path (gamma = 0.01). Each round prints
+# the ratio of the total times and the median and quartiles over its 100 slice pairs; the median over
+# the rounds is the figure to quote.
+#   usage: bench/growth.sh [ROUNDS=3] [CORE=1]      (about 35 s a round; builds first)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
-rounds=${1:-8}; core=${2:-1}
+rounds=${1:-3}; core=${2:-1}
 "$root/scripts/setup" > /dev/null
 bench=$root/build/bin/fe2dem-bench-dem
-cost() { # tile steps -> ns per particle-step
-  taskset -c "$core" "$bench" --n 1000 --tile "$1" --steps "$2" --json |
-    python3 -c "import json, sys; print(1e9 / json.load(sys.stdin)['particle_steps_per_second'])"
-}
-ratios=(); smalls=(); larges=()
+growths=()
 for r in $(seq "$rounds"); do
-  before=$(cost 1 1000); large=$(cost 4 1000); after=$(cost 1 1000)
-  ratio=$(python3 -c "print(f'{2 * $large / ($before + $after):.3f}')")
-  ratios+=("$ratio"); smalls+=("$before" "$after"); larges+=("$large")
-  printf 'round %d: N = 1000 %.1f / %.1f ns, N = 64000 %.1f ns per particle-step, ratio %s\n' \
-    "$r" "$before" "$after" "$large" "$ratio"
+  line=$(taskset -c "$core" "$bench" --n 1000 --growth 4 --steps 1000)
+  echo "round $r: $line"
+  growths+=("$(sed -E 's/.*per particle-step: ([0-9.]+).*/\1/' <<< "$line")")
 done
-python3 - "${ratios[*]}" "${smalls[*]}" "${larges[*]}" <<'PY'
+python3 - "${growths[*]}" <<'PY'
 import statistics, sys
-ratios, smalls, larges = ([float(x) for x in a.split()] for a in sys.argv[1:])
-print(f"median ratio {statistics.median(ratios):.3f} over {len(ratios)} rounds; "
-      f"fastest runs {min(larges):.1f} / {min(smalls):.1f} ns = {min(larges) / min(smalls):.3f}")
+g = [float(x) for x in sys.argv[1].split()]
+print(f"median growth {statistics.median(g):.3f} over {len(g)} rounds (range {min(g):.3f}-{max(g):.3f})")
 PY
