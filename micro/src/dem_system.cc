@@ -209,7 +209,8 @@ namespace fe2dem::micro
     // instead of 7 arrays
     if (packed_behind_)
       refresh_packed();
-    accumulators_.assign(n, Accumulator{});
+    if (!zero_plan_current_)
+      plan_zeroing();
     if constexpr (F::rotation)
       if (!spins_current_ || !(spins_cell_ == w_cell)) // else the integration wrote them
         {
@@ -246,16 +247,20 @@ namespace fe2dem::micro
     // Passes 2-4 over the touching rows: geometry, contact law, accumulation. Short loops with independent
     // iterations overlap in the out-of-order core; one long loop body was latency bound.
     const std::size_t     n_pairs = pairs_.size();
-    constexpr std::size_t block   = 128; // rows per chunk
+    constexpr std::size_t block   = rows_per_chunk;
     constexpr std::size_t prefetch_distance = 256;
     uint32_t              touching[block], apart[block];
     ContactGeometry<dim>  geometry[block];
     ContactForce<dim>     result[block];
     Vec<dim>              branch[block];
     double                arm_i[block], arm_j[block], distance[block], inv_distance[block];
+    const uint32_t *const zero_order = zero_order_.data();
+    const uint32_t *const zero_start = zero_start_.data();
     for (std::size_t r0 = 0; r0 < n_pairs; r0 += block)
       {
         const std::size_t r_end        = std::min(n_pairs, r0 + block);
+        for (uint32_t z = zero_start[r0 / block]; z < zero_start[r0 / block + 1]; ++z)
+          acc[zero_order[z]] = Accumulator{};
         std::size_t       n_candidates = 0, n_apart = 0;
         for (std::size_t c = r0; c < r_end; ++c)
           {
@@ -448,8 +453,36 @@ namespace fe2dem::micro
           a.t[k] = rot_component(p_.torque[i], k);
         b.radius = p_.radius[i], b.inv_mass = p_.inv_mass[i];
       }
-    packed_behind_ = false;
-    spins_current_ = false; // p_.omega may have been written too
+    packed_behind_     = false;
+    spins_current_     = false; // p_.omega may have been written too
+    zero_plan_current_ = false; // and p_.force of a particle no row names
+  }
+
+  template <int dim, class Law>
+  void DemSystem<dim, Law>::plan_zeroing()
+  {
+    const std::size_t  n = p_.size(), n_pairs = pairs_.size();
+    const std::size_t  n_chunks = (n_pairs + rows_per_chunk - 1) / rows_per_chunk;
+    constexpr uint32_t none     = std::numeric_limits<uint32_t>::max();
+    std::vector<uint32_t> chunk_of(n, none);
+    for (std::size_t c = 0; c < n_pairs; ++c)
+      for (const uint32_t k : {pairs_.i[c], pairs_.j[c]})
+        if (chunk_of[k] == none)
+          chunk_of[k] = static_cast<uint32_t>(c / rows_per_chunk);
+    zero_start_.assign(n_chunks + 1, 0);
+    for (std::size_t k = 0; k < n; ++k)
+      if (chunk_of[k] != none)
+        ++zero_start_[chunk_of[k] + 1];
+      else
+        accumulators_[k] = Accumulator{}; // no row adds to it: zero once
+    for (std::size_t c = 0; c < n_chunks; ++c)
+      zero_start_[c + 1] += zero_start_[c];
+    zero_order_.resize(zero_start_[n_chunks]);
+    std::vector<uint32_t> next(zero_start_.begin(), zero_start_.end() - 1);
+    for (std::size_t k = 0; k < n; ++k)
+      if (chunk_of[k] != none)
+        zero_order_[next[chunk_of[k]]++] = static_cast<uint32_t>(k);
+    zero_plan_current_ = true;
   }
 
   template <int dim, class Law>

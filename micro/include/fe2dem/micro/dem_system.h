@@ -235,7 +235,14 @@ namespace fe2dem::micro
       double f[dim] = {}, t[n_rot] = {};
     };
     std::vector<Body>        bodies_;
+    /// Between steps the accumulators hold the last forces; the pass zeroes each as the first row that
+    /// names its particle comes up (no sweep of its own): zero_order_[zero_start_[c], zero_start_[c + 1])
+    /// are the particles first named in chunk c of the rows. Planned again after every refresh_packed().
     std::vector<Accumulator> accumulators_;
+    std::vector<uint32_t>    zero_order_, zero_start_;
+    bool                     zero_plan_current_ = false;
+    static constexpr std::size_t rows_per_chunk = 128;
+    void                     plan_zeroing();
     std::vector<Rot<dim>>    spins_; ///< omega~ + cell spin
     Rot<dim>                 spins_cell_    = RotationTraits<dim>::zero(); ///< the cell spin in spins_
     bool                     spins_current_ = false; ///< spins_ = p_.omega + spins_cell_
