@@ -52,7 +52,9 @@ echo "timing (single core): fe2dem, LAMMPS, YADE, floor ..."
 # fe2dem shears the very packing LAMMPS compacted (same contacts), then its own compaction for scaling
 run_fe2dem 1000 1 $((20000 / q)) --lammps-dump logs/lmp_state_1000.dump; run_lammps 1000 $((20000 / q)); run_yade 1000 $((20000 / q)); run_floor 1000 $((4000 / q))
 run_fe2dem 8000 1 $((20000 / q)) --lammps-dump logs/lmp_state_8000.dump; run_lammps 8000 $((20000 / q)); run_yade 8000 $((5000 / q)); run_floor 8000 $((1000 / q))
-run_fe2dem 1000 1 $((4000 / q)); run_fe2dem 1000 4 $((2000 / q))
+# the growth N = 64000 over N = 1000, both sizes in one process along the same path (bench/growth.sh)
+OMP_NUM_THREADS=1 "$root/build/bin/fe2dem-bench-dem" --n 1000 --growth 4 --steps $((1000 / q)) --json |
+  python3 -c "import sys,json; d=json.load(sys.stdin); d['tool']='fe2dem-growth'; print(json.dumps(d))" >> "$results"
 python3 - "$results" <<'PY'
 import json, sys
 rows = [json.loads(l) for l in open(sys.argv[1])]
@@ -68,10 +70,10 @@ for n in (1000, 8000):
     fmt = lambda v: '%.3e' % v if v else '-'
     ratio = lambda a, b: '%.2f' % (a / b) if a and b else '-'
     print(f"| {n} | {fmt(f)} | {fmt(l)} | {fmt(y)} | {fmt(fl)} | {ratio(f, l)} | {ratio(f, y)} | {1e9 / f:.1f} |")
-own = [r for r in rows if r.get('tool') == 'fe2dem' and r.get('compaction_steps', 0) > 0]
-p1 = next((r['particle_steps_per_second'] for r in own if r['n_particles'] == 1000), None)
-p64 = next((r['particle_steps_per_second'] for r in own if r['n_particles'] == 64000), None)
-if p1 and p64:
-    print(f"\ncost per particle-step, N = 64000 (4^3 tiles of the N = 1000 packing) vs N = 1000: {p1 / p64:.3f}x")
+g = next((r for r in rows if r.get('tool') == 'fe2dem-growth'), None)
+if g:
+    print(f"\ncost per particle-step, N = 64000 (4^3 tiles of the N = 1000 packing) vs N = 1000, in one process: "
+          f"{g['growth']:.3f}x (slice median {g['growth_slice_median']:.3f}, quartiles "
+          f"{g['growth_slice_q1']:.3f}-{g['growth_slice_q3']:.3f})")
 PY
 echo "raw results: $results"
