@@ -14,9 +14,13 @@ rounds=${1:-3}; core=${2:-1}
 bench=$root/build/bin/fe2dem-bench-dem
 growths=()
 for r in $(seq "$rounds"); do
-  line=$(taskset -c "$core" "$bench" --n 1000 --growth 4 --steps 1000)
-  echo "round $r: $line"
-  growths+=("$(sed -E 's/.*per particle-step: ([0-9.]+).*/\1/' <<< "$line")")
+  g=$(taskset -c "$core" "$bench" --n 1000 --growth 4 --steps 1000 --json | python3 -c "import json, sys
+d = json.load(sys.stdin)
+print(f\"{d['growth']:.4f} N = {d['n_small']} {d['ns_per_particle_step_small']:.1f} ns, N = {d['n_large']} \"
+      f\"{d['ns_per_particle_step_large']:.1f} ns per particle-step, slice median {d['growth_slice_median']:.3f}, \"
+      f\"quartiles {d['growth_slice_q1']:.3f}-{d['growth_slice_q3']:.3f}\")")
+  echo "round $r: growth $g"
+  growths+=("${g%% *}")
 done
 python3 - "${growths[*]}" <<'PY'
 import statistics, sys
