@@ -355,7 +355,7 @@ namespace
             std::printf("  increment %u/%u: %lu DEM steps, %s, p %.4g Pa, q %.4g Pa%s\n", k, n_increments,
                         response.steps, response.status == RveStatus::converged ? "quasi-static" : response.message.c_str(),
                         response.diagnostics.pressure + 0.0, deviatoric_q<dim>(response.stress) + 0.0,
-                        came_apart_now ? ", came apart (no contacts, or only isolated pairs: an FE2 step would be cut back)"
+                        came_apart_now ? ", came apart (no contacts, or mechanical coordination below d + 1: an FE2 step would be cut back)"
                                        : "");
             write_file_atomically(rp.output + "/rve.csv", csv.str());
           }

@@ -59,7 +59,9 @@ namespace fe2dem::coupling
         a.message = r.diagnostics.n_contacts == 0
                       ? "the RVE lost all its contacts (the packing came apart under tension or dilation)"
                       : "the RVE came apart: " + std::to_string(r.diagnostics.n_contacts) +
-                          " contacts left, all between isolated pairs (no load-bearing network)";
+                          " contacts left, mechanical coordination " +
+                          std::to_string(r.diagnostics.mechanical_coordination) + " below the " +
+                          std::to_string(dim + 1) + " a rigid network needs";
       }
     return a;
   }

@@ -451,7 +451,8 @@ TEST(VonMisesMaterial, SavedStatesLoadBack)
 TEST(DemPoint, APackingWithoutALoadBearingNetworkHasComeApart)
 {
   // A dense packing at 100 kPa carries its load through a network (Z_m above d + 1 = 3); opened by 1 %
-  // it has no contacts, and the point fails (a gas with isolated pairs: tests/micro/test_rve.cc).
+  // it is a gas with none or a few collisions left (Z_m below 3), and the point fails
+  // (tests/micro/test_rve.cc).
   auto packing = fe2dem::micro::testing::dense_packing<2>(100, 1e5, 0.5, 7);
   packing.compute_forces();
   const auto jammed = packing.diagnostics();
@@ -463,7 +464,7 @@ TEST(DemPoint, APackingWithoutALoadBearingNetworkHasComeApart)
   opened[index2<2>(0, 0)] = opened[index2<2>(1, 1)] = 0.01;
   const auto answer = point.apply(opened);
   EXPECT_EQ(answer.status, MaterialStatus::failed);
-  EXPECT_NE(answer.message.find("lost all its contacts"), std::string::npos) << answer.message;
+  EXPECT_NE(answer.message.find("came apart"), std::string::npos) << answer.message;
 }
 
 TEST(DemPoint, AStateMovedAsBytesContinuesBitwise)

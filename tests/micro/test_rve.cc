@@ -81,9 +81,28 @@ TEST(Rve, AGasWithIsolatedPairsHasComeApart)
   EXPECT_TRUE(came_apart<2>(gas));
   gas.n_contacts = 0;
   EXPECT_TRUE(came_apart<2>(gas));
+  // a chain of three (Z_m = 2), seen on a 100-disk packing opened by 1 %: below the d + 1 = 3 contacts
+  // per particle of any rigid packing (Maxwell counting)
   gas.n_contacts              = 2;
-  gas.mechanical_coordination = 2.0; // a chain of three: a network, however poor
-  EXPECT_FALSE(came_apart<2>(gas));
+  gas.mechanical_coordination = 2.0;
+  EXPECT_TRUE(came_apart<2>(gas));
+  Diagnostics<3> loose;
+  loose.n_contacts              = 500;
+  loose.mechanical_coordination = 3.9;
+  EXPECT_TRUE(came_apart<3>(loose));
+}
+
+TEST(Rve, JammedPackingsHaveNotComeApart)
+{
+  // dense packings at 100 kPa, above the d + 1 of Maxwell counting
+  auto disks = dense_packing<2>(100, 1e5, 0.5, 7);
+  disks.compute_forces();
+  EXPECT_GT(disks.diagnostics().mechanical_coordination, 3.0);
+  EXPECT_FALSE(came_apart<2>(disks.diagnostics()));
+  auto spheres = dense_packing<3>(300, 1e5, 0.5, 8);
+  spheres.compute_forces();
+  EXPECT_GT(spheres.diagnostics().mechanical_coordination, 4.0);
+  EXPECT_FALSE(came_apart<3>(spheres.diagnostics()));
 }
 
 TEST(Rve, SameTrialTwiceGivesTheSameAnswerAndCommitMovesOn)

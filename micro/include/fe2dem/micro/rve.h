@@ -40,14 +40,17 @@ namespace fe2dem::micro
     std::string      message;
   };
 
-  /// An RVE that carries no load-bearing network: no contacts, or only isolated pairs (no particle held
-  /// by two or more contacts, Z_m = 0): a granular gas whose stress is that of a few collisions. Seen
-  /// on prm/rve/dilatant_path_2d.prm once the packing comes apart (Z 0.01-0.025 with Z_m = 0). The FE2
-  /// coupling reports such an answer as failed, never averaged in.
+  /// An RVE that carries no load-bearing network: no contacts, or a mechanical coordination Z_m below
+  /// d + 1, the fewest contacts per particle of any rigid packing, frictional or not (Maxwell's constraint
+  /// counting; frictional isostatic packings have Z = d + 1, frictionless ones 2 d: van Hecke, J. Phys.
+  /// Condens. Matter 22 (2010) 033101). A granular gas whose stress is that of a few collisions: seen on
+  /// prm/rve/dilatant_path_2d.prm once the packing comes apart (Z 0.01-0.025 with Z_m = 0), and on a
+  /// 100-disk packing opened by 1 % (a chain of three left: Z_m = 2). On that path Z_m stays above 3 until
+  /// the collapse (coupling/README.md). The FE2 coupling reports such an answer as failed, never averaged in.
   template <int dim>
   bool came_apart(const Diagnostics<dim> &d)
   {
-    return d.n_contacts == 0 || d.mechanical_coordination <= 0.0;
+    return d.n_contacts == 0 || d.mechanical_coordination < dim + 1;
   }
 
   template <int dim, class Law>
