@@ -13,8 +13,10 @@ add_library(fe2dem_micro
   src/particle_output.cc)
 target_include_directories(fe2dem_micro PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(fe2dem_micro PUBLIC Eigen3::Eigen fe2dem_flags)
-# the force pass takes square roots in SIMD lanes: no errno to set (GCC keeps sqrt scalar otherwise)
-target_compile_options(fe2dem_micro PRIVATE -fno-math-errno)
+# the force pass takes square roots in SIMD lanes: no errno to set (GCC keeps sqrt scalar otherwise); the
+# contact law runs in SIMD lanes over a chunk's contacts: no floating-point traps assumed, so that GCC may
+# compute both sides of a select (it keeps branches otherwise). Neither changes a computed value.
+target_compile_options(fe2dem_micro PRIVATE -fno-math-errno -fno-trapping-math)
 
 # ParameterHandler declare/parse of the micro/ parameter aggregates (deal.II base only, no FE header).
 add_library(fe2dem_micro_prm src/parameters.cc)

@@ -228,7 +228,6 @@ namespace fe2dem::micro
     History *const        history = history_.data();
     const History         zero    = zero_history<History>();
     Rot<dim> *const       rolling = F::rolling ? rolling_moment_.data() : nullptr;
-    Rot<dim>              no_moment = RotationTraits<dim>::zero(); // the moment argument without rolling resistance
     const double          dt      = integration_.time_step;
 
     // the loop is written in components: Eigen's expression templates on 3-vectors cost here about
@@ -240,6 +239,7 @@ namespace fe2dem::micro
     double             sigma[dim][dim] = {};
     ContactDissipation dissipation;
     std::size_t        n_touch = 0, n_slide = 0;
+    double             twist2_max = 0.0;
     // The rows are taken in chunks so that the particles a chunk reads are still in L1/L2 for its force
     // pass (one sweep over the particle data per step instead of two).
     // Pass 1 over a chunk, branch-free: which rows touch (a third of the Verlet rows do not, in an order
@@ -250,10 +250,20 @@ namespace fe2dem::micro
     constexpr std::size_t block   = rows_per_chunk;
     constexpr std::size_t prefetch_distance = 256;
     uint32_t              touching[block], apart[block];
-    ContactGeometry<dim>  geometry[block];
-    ContactForce<dim>     result[block];
     Vec<dim>              branch[block];
     double                arm_i[block], arm_j[block], distance[block], inv_distance[block];
+    // the touching contacts of a chunk in lanes (structure of arrays): the law's loop over them runs in SIMD
+    // lanes when the law is branch-free (the parts in contact_law.h are)
+    constexpr int hw = sizeof(History) / sizeof(double);
+    static_assert(sizeof(History) == hw * sizeof(double), "a contact history must be made of doubles");
+    struct alignas(64) Lanes
+    {
+      double n[dim][block], v[dim][block], overlap[block], m_eff[block], r_eff[block];
+      double omega_i[n_rot][block], omega_j[n_rot][block];
+      double history[hw][block], moment[n_rot][block];
+      double f[dim][block], couple[n_rot][block], dashpot[block], friction[block], rolling[block];
+      uint8_t sliding[block];
+    } lanes;
     const uint32_t *const zero_order = zero_order_.data();
     const uint32_t *const zero_start = zero_start_.data();
     for (std::size_t r0 = 0; r0 < n_pairs; r0 += block)
@@ -308,99 +318,175 @@ namespace fe2dem::micro
             const Vec<dim> &l = branch[b];
             const double          sumr = bi.radius + bj.radius;
             const double          dist = distance[b], inv_dist = inv_distance[b];
-            ContactGeometry<dim> &g    = geometry[b];
-            g.overlap                  = sumr - dist;
+            const double overlap = sumr - dist;
+            lanes.overlap[b]     = overlap;
             // relative velocity: fluctuations plus the affine part L l (DESIGN.md, micro/)
             const double *vi = bi.v, *vj = bj.v;
+            double        n[dim], v_rel[dim];
             for (int a = 0; a < dim; ++a)
               {
-                g.n[a]    = l[a] * inv_dist;
+                n[a]      = l[a] * inv_dist;
                 double Ll = 0.0;
                 for (int k = 0; k < dim; ++k)
                   Ll += Lc[a][k] * l[k];
-                g.v_rel[a] = vj[a] - vi[a] + Ll;
+                v_rel[a] = vj[a] - vi[a] + Ll;
               }
             // contact-point arms a_i + a_j = |l|: a rigid rotation of the pair gives no relative motion,
             // omega_j x (-a_j n) - omega_i x (a_i n) = -(a_i omega_i + a_j omega_j) x n
-            const double a_i = bi.radius - 0.5 * g.overlap, a_j = bj.radius - 0.5 * g.overlap;
+            const double a_i = bi.radius - 0.5 * overlap, a_j = bj.radius - 0.5 * overlap;
             arm_i[b] = a_i, arm_j[b] = a_j;
             if constexpr (F::rotation)
               {
-                g.omega_i = spins[i];
-                g.omega_j = spins[j];
+                const Rot<dim> &omega_i = spins[i], &omega_j = spins[j];
                 if constexpr (dim == 3)
                   {
-                    const double wx = a_i * g.omega_i[0] + a_j * g.omega_j[0];
-                    const double wy = a_i * g.omega_i[1] + a_j * g.omega_j[1];
-                    const double wz = a_i * g.omega_i[2] + a_j * g.omega_j[2];
-                    g.v_rel[0] -= wy * g.n[2] - wz * g.n[1];
-                    g.v_rel[1] -= wz * g.n[0] - wx * g.n[2];
-                    g.v_rel[2] -= wx * g.n[1] - wy * g.n[0];
+                    const double wx = a_i * omega_i[0] + a_j * omega_j[0];
+                    const double wy = a_i * omega_i[1] + a_j * omega_j[1];
+                    const double wz = a_i * omega_i[2] + a_j * omega_j[2];
+                    v_rel[0] -= wy * n[2] - wz * n[1];
+                    v_rel[1] -= wz * n[0] - wx * n[2];
+                    v_rel[2] -= wx * n[1] - wy * n[0];
                   }
                 else
                   {
-                    const double w = a_i * g.omega_i + a_j * g.omega_j;
-                    g.v_rel[0] += w * g.n[1];
-                    g.v_rel[1] -= w * g.n[0];
+                    const double w = a_i * omega_i + a_j * omega_j;
+                    v_rel[0] += w * n[1];
+                    v_rel[1] -= w * n[0];
                   }
+                for (int k = 0; k < n_rot; ++k)
+                  {
+                    lanes.omega_i[k][b] = rot_component(omega_i, k);
+                    lanes.omega_j[k][b] = rot_component(omega_j, k);
+                  }
+                if constexpr (dim == 3) // no twist in 2D
+                  twist2_max = std::max(twist2_max, tangent::twist_squared(omega_i, omega_j, Vec<3>(n[0], n[1], n[2]), dt));
               }
-            else
-              g.omega_i = g.omega_j = w_cell;
+            for (int k = 0; k < dim; ++k)
+              lanes.n[k][b] = n[k], lanes.v[k][b] = v_rel[k];
             if constexpr (Law::uses_effective_radius || F::rolling) // a division per contact otherwise
-              g.r_eff = bi.radius * bj.radius / sumr;
-            else
-              g.r_eff = 0.0;
-            g.m_eff = 1.0 / (bi.inv_mass + bj.inv_mass);
+              lanes.r_eff[b] = bi.radius * bj.radius / sumr;
+            lanes.m_eff[b] = 1.0 / (bi.inv_mass + bj.inv_mass);
+            // the contact's history (and rolling moment) into the lanes
+            double h[hw];
+            std::memcpy(h, static_cast<const void *>(&history[c]), sizeof(History));
+            for (int k = 0; k < hw; ++k)
+              lanes.history[k][b] = h[k];
+            if constexpr (F::rolling)
+              for (int k = 0; k < n_rot; ++k)
+                lanes.moment[k][b] = rot_component(rolling[c], k);
+          }
+        // the law over the lanes; the series of the twist (no cos/sin, no branch) when every angle is small
+        const auto law_over_lanes = [&](auto features) {
+          using G = decltype(features);
+#pragma GCC ivdep
+          for (std::size_t b = 0; b < nb; ++b)
+            {
+              ContactGeometry<dim> g;
+              for (int k = 0; k < dim; ++k)
+                g.n[k] = lanes.n[k][b], g.v_rel[k] = lanes.v[k][b];
+              g.overlap = lanes.overlap[b];
+              if constexpr (F::rotation)
+                for (int k = 0; k < n_rot; ++k)
+                  {
+                    rot_component(g.omega_i, k) = lanes.omega_i[k][b];
+                    rot_component(g.omega_j, k) = lanes.omega_j[k][b];
+                  }
+              else
+                g.omega_i = g.omega_j = w_cell;
+              g.r_eff = Law::uses_effective_radius || F::rolling ? lanes.r_eff[b] : 0.0;
+              g.m_eff = lanes.m_eff[b];
+              double h_in[hw];
+              for (int k = 0; k < hw; ++k)
+                h_in[k] = lanes.history[k][b];
+              History h;
+              std::memcpy(static_cast<void *>(&h), h_in, sizeof(History));
+              Rot<dim> moment = RotationTraits<dim>::zero();
+              if constexpr (F::rolling)
+                for (int k = 0; k < n_rot; ++k)
+                  rot_component(moment, k) = lanes.moment[k][b];
+              ContactDissipation      d;
+              const ContactForce<dim> out = Law::template compute<dim, G>(g, law_, h, moment, dt, &d);
+              double                  h_out[hw];
+              std::memcpy(h_out, static_cast<const void *>(&h), sizeof(History));
+              for (int k = 0; k < hw; ++k)
+                lanes.history[k][b] = h_out[k];
+              for (int k = 0; k < dim; ++k)
+                lanes.f[k][b] = out.f[k];
+              if constexpr (F::rolling)
+                for (int k = 0; k < n_rot; ++k)
+                  lanes.moment[k][b] = rot_component(moment, k), lanes.couple[k][b] = rot_component(out.couple, k);
+              if constexpr (F::energy)
+                lanes.dashpot[b] = d.dashpot, lanes.friction[b] = d.friction, lanes.rolling[b] = d.rolling;
+              lanes.sliding[b] = out.sliding;
+            }
+        };
+        if (twist2_max < tangent::small_twist_bound)
+          law_over_lanes(WithSmallTwist<F>{});
+        else
+          law_over_lanes(F{});
+        twist2_max = 0.0;
+        for (std::size_t b = 0; b < nb; ++b) // the histories back, and the dissipation summed in contact order
+          {
+            const std::size_t c = touching[b];
+            double            h[hw];
+            for (int k = 0; k < hw; ++k)
+              h[k] = lanes.history[k][b];
+            std::memcpy(static_cast<void *>(&history[c]), h, sizeof(History));
+            if constexpr (F::rolling)
+              for (int k = 0; k < n_rot; ++k)
+                rot_component(rolling[c], k) = lanes.moment[k][b];
+            if constexpr (F::energy)
+              {
+                dissipation.dashpot += lanes.dashpot[b];
+                dissipation.friction += lanes.friction[b];
+                dissipation.rolling += lanes.rolling[b];
+              }
+            n_slide += lanes.sliding[b];
           }
         for (std::size_t b = 0; b < nb; ++b)
           {
-            Rot<dim> &moment = F::rolling ? rolling[touching[b]] : no_moment;
-            result[b] = Law::template compute<dim, F>(geometry[b], law_, history[touching[b]], moment, dt, &dissipation);
-          }
-        for (std::size_t b = 0; b < nb; ++b)
-          {
-            const std::size_t        c   = touching[b];
-            const uint32_t           i   = ci[c], j = cj[c];
-            const ContactForce<dim> &out = result[b];
-            const Vec<dim>          &n   = geometry[b].n;
-            const Vec<dim>          &l   = branch[b];
+            const std::size_t c = touching[b];
+            const uint32_t    i = ci[c], j = cj[c];
+            const Vec<dim>   &l = branch[b];
+            double            f[dim], n[dim];
+            for (int k = 0; k < dim; ++k)
+              f[k] = lanes.f[k][b], n[k] = lanes.n[k][b];
             double *fi = acc[i].f, *fj = acc[j].f;
             for (int k = 0; k < dim; ++k)
               {
-                fj[k] += out.f[k];
-                fi[k] -= out.f[k];
+                fj[k] += f[k];
+                fi[k] -= f[k];
               }
             if constexpr (F::rotation)
               {
                 const double a_i = arm_i[b], a_j = arm_j[b];
                 if constexpr (dim == 3) // torque of f about the contact per unit arm: n x f
                   {
-                    const double tx = n[1] * out.f[2] - n[2] * out.f[1];
-                    const double ty = n[2] * out.f[0] - n[0] * out.f[2];
-                    const double tz = n[0] * out.f[1] - n[1] * out.f[0];
+                    const double tx = n[1] * f[2] - n[2] * f[1];
+                    const double ty = n[2] * f[0] - n[0] * f[2];
+                    const double tz = n[0] * f[1] - n[1] * f[0];
                     double *ti = acc[i].t, *tj = acc[j].t;
                     ti[0] -= a_i * tx, ti[1] -= a_i * ty, ti[2] -= a_i * tz;
                     tj[0] -= a_j * tx, tj[1] -= a_j * ty, tj[2] -= a_j * tz;
                   }
                 else
                   {
-                    const double tq = n[0] * out.f[1] - n[1] * out.f[0];
+                    const double tq = n[0] * f[1] - n[1] * f[0];
                     acc[i].t[0] -= a_i * tq;
                     acc[j].t[0] -= a_j * tq;
                   }
                 if constexpr (F::rolling)
                   for (int k = 0; k < n_rot; ++k)
                     {
-                      acc[j].t[k] += rot_component(out.couple, k);
-                      acc[i].t[k] -= rot_component(out.couple, k);
+                      acc[j].t[k] += lanes.couple[k][b];
+                      acc[i].t[k] -= lanes.couple[k][b];
                     }
               }
             // Love-Weber stress, tension positive: sigma = -(1/V) sum_c f_c (x) l_c with f_c the force
             // on j and l_c = x_j - x_i (lecture week 7; paper eq. 11)
             for (int a = 0; a < dim; ++a)
               for (int k = 0; k < dim; ++k)
-                sigma[a][k] -= out.f[a] * l[k];
-            n_slide += out.sliding;
+                sigma[a][k] -= f[a] * l[k];
           }
       }
     particles_behind_ = true; // p_.force and p_.torque follow from the accumulators on demand

@@ -246,6 +246,70 @@ TEST(ContactHistory, KeptThroughNeighbourListRebuilds)
 
 namespace
 {
+  /// Sets every spin to (omega, 0, 0) and every tangential history to f0 (a visit_state visitor).
+  struct SetSpinAndHistory
+  {
+    double omega;
+    Vec<3> f0;
+    void operator()(const char *name, std::vector<Vec<3>> &v)
+    {
+      if (std::string(name) == "particles/omega")
+        for (auto &w : v)
+          w = Vec<3>(omega, 0.0, 0.0);
+    }
+    void operator()(const char *name, std::vector<DemSystem<3, LinearSpringDashpot>::StoredHistory> &v)
+    {
+      if (std::string(name) == "contacts/history")
+        for (auto &h : v)
+          h.history.ft = f0;
+    }
+    void operator()(const char *name, bool &b)
+    {
+      if (std::string(name) == "step/forces_current")
+        b = false;
+    }
+    template <class T>
+    void operator()(const char *, T &)
+    {}
+  };
+
+  /// Two touching spheres along x, both spinning about x at omega, with the tangential history f0 (normal to
+  /// x): the history after one force pass.
+  Vec<3> history_after_twist(double omega, const Vec<3> &f0)
+  {
+    using System = DemSystem<3, LinearSpringDashpot>;
+    LinearSpringDashpot::Parameters law;
+    law.kn = 1e5, law.kt = 5e4, law.friction = 0.5, law.damping_ratio = 0.0;
+    IntegrationParameters ip;
+    ip.time_step = 1e-6;
+    const PeriodicCell<3> cell(1e-2 * Mat<3>::Identity());
+    System s(cell, {Vec<3>(4e-3, 5e-3, 5e-3), Vec<3>(5.9e-3, 5e-3, 5e-3)}, {1e-3, 1e-3}, law, ip);
+    s.compute_forces();
+    s.visit_state(SetSpinAndHistory{omega, f0});
+    s.compute_forces();
+    EXPECT_EQ(s.n_touching(), 1u);
+    return s.histories().at(0).ft;
+  }
+} // namespace
+
+TEST(ContactHistory, TwistedByTheExactAngleAtAnySpinRate)
+{
+  // Spin about the normal gives no relative velocity at the contact point (v_rel = 0), so one pass only
+  // twists the history about n by theta = (omega_i + omega_j) . n dt / 2 = omega dt: h -> R(theta) h
+  // (contact_law.h, rotate_with_contact). The pass takes a series for cos/sin when every angle of a chunk
+  // is below 1e-3; at theta = 0.3 that series would be off by theta^6 / 720 = 1e-6.
+  const Vec<3> f0(0.0, 3e-3, 4e-3);
+  for (const double theta : {5e-4, 0.3})
+    {
+      const Vec<3> h        = history_after_twist(theta / 1e-6, f0);
+      const double c        = std::cos(theta), s = std::sin(theta);
+      const Vec<3> expected = c * f0 + s * Vec<3>(1.0, 0.0, 0.0).cross(f0);
+      EXPECT_LT((h - expected).norm(), 1e-14 * f0.norm()) << "theta = " << theta << ": " << h.transpose();
+    }
+}
+
+namespace
+{
   /// Shears a frictional packing so that contacts carry tangential springs, relaxes it at rest, then
   /// rotates the cell rigidly by 90 degrees about the axis in n steps (H = exp(W t) H1) beside an
   /// unrotated copy; returns |sigma - Q sigma_fixed Q^T| / |sigma|.

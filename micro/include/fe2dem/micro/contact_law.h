@@ -54,7 +54,28 @@ namespace fe2dem::micro
     static constexpr bool rotation       = tangential_ || rolling_;
     static constexpr bool energy         = energy_;         ///< dissipation bookkeeping
     static constexpr bool kinetic_stress = kinetic_stress_; ///< kinetic term of the average stress
+    /// the kernel has checked that every contact's twist angle is small (series instead of cos/sin)
+    static constexpr bool small_twist = false;
   };
+
+  /// F for a batch of contacts whose twist angles |theta| are all below 1e-3 (checked by the kernel): the
+  /// parts then have no branch left, and the kernel's loop over the batch runs in SIMD lanes.
+  template <class F>
+  struct WithSmallTwist : F
+  {
+    static constexpr bool small_twist = true;
+  };
+
+  /// h *= factor, written out in components: Eigen's SSE packets on a 3-vector keep a loop over contacts from
+  /// running in SIMD lanes.
+  inline void scale_in_place(double &h, double factor) { h *= factor; }
+  inline void scale_in_place(Vec<3> &h, double factor)
+  {
+    for (int k = 0; k < 3; ++k)
+      h[k] *= factor;
+  }
+  inline double squared_length(double a) { return a * a; }
+  inline double squared_length(const Vec<3> &a) { return a[0] * a[0] + a[1] * a[1] + a[2] * a[2]; }
 
   namespace tangent
   {
@@ -89,43 +110,58 @@ namespace fe2dem::micro
     /// projection onto the plane normal to n with the magnitude kept, then the twist about n by the
     /// mean spin of the pair (the rotation of the contact frame; YADE ScGeom, Šmilauer 2010, sec. 2.2).
     /// In 2D the scalar along t rotates with t exactly.
+    template <bool small_twist = false>
     inline void rotate_with_contact(double &, const Vec<2> &, double, double, double) {}
+    /// Branch-free but for the twist's cos/sin (none with small_twist, the angle then checked by the caller
+    /// to be below 1e-3): selects instead of branches, so that a loop over contacts runs in SIMD lanes with
+    /// the same results.
+    template <bool small_twist = false>
     inline void rotate_with_contact(Vec<3> &h, const Vec<3> &n, const Vec<3> &omega_i, const Vec<3> &omega_j,
                                     double dt)
     {
-      // written out in components: this runs once per sliding or sticking contact and step
       const double hx = h[0], hy = h[1], hz = h[2], nx = n[0], ny = n[1], nz = n[2];
       const double hh = hx * hx + hy * hy + hz * hz;
-      if (hh == 0.0)
-        return;
       // 1/|h|^2 depends on the stored history only, so its division starts before the geometry is known
       const double inv_hh = 1.0 / hh;
       const double hn     = hx * nx + hy * ny + hz * nz;
       // rescale to the old magnitude: sqrt(hh / (hh - hn^2)) = 1 / sqrt(1 - y), y = hn^2 / hh; the series
       // for the tiny y of one step (error below 1e-18), exact otherwise
       const double y = hn * hn * inv_hh;
-      if (!(y < 1.0))
-        {
-          h.setZero();
-          return;
-        }
-      const double scale = y < 1e-6 ? 1.0 + y * (0.5 + 0.375 * y) : 1.0 / std::sqrt(1.0 - y);
+      // y >= 1 (the history along n) and h = 0 (y is NaN) leave a zero history
+      const bool   keep         = y < 1.0;
+      const double scale_series = 1.0 + y * (0.5 + 0.375 * y);
+      const double scale_exact  = 1.0 / std::sqrt(1.0 - y);
+      const double scale        = y < 1e-6 ? scale_series : scale_exact;
       const double px = scale * (hx - hn * nx), py = scale * (hy - hn * ny), pz = scale * (hz - hn * nz);
       // twist about n by theta = mean spin . n dt: h cos(theta) + (n x h) sin(theta), series for small theta
       const double theta = 0.5 * dt *
                            ((omega_i[0] + omega_j[0]) * nx + (omega_i[1] + omega_j[1]) * ny +
                             (omega_i[2] + omega_j[2]) * nz);
       const double t2 = theta * theta;
-      double       c, s;
-      if (t2 < 1e-6)
-        c = 1.0 - 0.5 * t2 * (1.0 - t2 * (1.0 / 12.0)),
-        s = theta * (1.0 - t2 * (1.0 / 6.0) * (1.0 - t2 * (1.0 / 20.0)));
-      else
-        c = std::cos(theta), s = std::sin(theta);
-      h[0] = c * px + s * (ny * pz - nz * py);
-      h[1] = c * py + s * (nz * px - nx * pz);
-      h[2] = c * pz + s * (nx * py - ny * px);
+      double       c  = 1.0 - 0.5 * t2 * (1.0 - t2 * (1.0 / 12.0));
+      double       s  = theta * (1.0 - t2 * (1.0 / 6.0) * (1.0 - t2 * (1.0 / 20.0)));
+      if constexpr (!small_twist)
+        if (!(t2 < 1e-6))
+          c = std::cos(theta), s = std::sin(theta);
+      // every value computed before it is selected: no arithmetic in a select, so that it stays a select
+      const double rx = c * px + s * (ny * pz - nz * py);
+      const double ry = c * py + s * (nz * px - nx * pz);
+      const double rz = c * pz + s * (nx * py - ny * px);
+      h[0] = keep ? rx : 0.0;
+      h[1] = keep ? ry : 0.0;
+      h[2] = keep ? rz : 0.0;
     }
+
+    /// theta^2 of rotate_with_contact (3D); theta is below 1e-3 there when this is below small_twist_bound
+    /// (a margin for the round-off of the two evaluations).
+    inline double twist_squared(const Vec<3> &omega_i, const Vec<3> &omega_j, const Vec<3> &n, double dt)
+    {
+      const double theta = 0.5 * dt *
+                           ((omega_i[0] + omega_j[0]) * n[0] + (omega_i[1] + omega_j[1]) * n[1] +
+                            (omega_i[2] + omega_j[2]) * n[2]);
+      return theta * theta;
+    }
+    constexpr double small_twist_bound = 0.9e-6;
 
     /// Rolling: relative rotation rate of j with respect to i, normal to the contact axis in 3D.
     inline double rolling_rate(double omega_i, double omega_j, const Vec<2> &) { return omega_j - omega_i; }
@@ -141,23 +177,22 @@ namespace fe2dem::micro
     inline void reverse(Vec<3> &ft) { ft = -ft; }
 
     inline double magnitude(double a) { return std::abs(a); }
-    inline double magnitude(const Vec<3> &a) { return a.norm(); }
+    inline double magnitude(const Vec<3> &a) { return std::sqrt(squared_length(a)); }
   } // namespace tangent
 
   /// Coulomb cap |h| <= limit; returns true if the contact slides, and the slip (|trial| - limit).
+  /// Selects, no branch (h times 1.0 is h): a loop over contacts runs in SIMD lanes.
   template <class T>
   inline bool cap(T &h, double limit, double &excess)
   {
-    const double sq = squared_norm(h);
-    if (sq > limit * limit)
-      {
-        const double mag = std::sqrt(sq);
-        excess           = mag - limit;
-        h *= limit / mag;
-        return true;
-      }
-    excess = 0.0;
-    return false;
+    const double sq     = squared_length(h);
+    const double mag    = std::sqrt(sq);
+    const bool   slides = sq > limit * limit;
+    const double ratio  = limit / mag, slip = mag - limit;
+    const double factor = slides ? ratio : 1.0;
+    excess              = slides ? slip : 0.0;
+    scale_in_place(h, factor);
+    return slides;
   }
 
   /// The parts a law composes (DESIGN.md: normal, tangential and rolling parts compose inside a law).
@@ -188,13 +223,15 @@ namespace fe2dem::micro
                         double mu, double dt, ContactDissipation *dissipation)
     {
       const double limit = mu * std::max(out.fn, 0.0); // read before the history is written (no aliasing doubt)
-      tangent::rotate_with_contact(ft, g.n, g.omega_i, g.omega_j, dt);
+      tangent::rotate_with_contact<F::small_twist>(ft, g.n, g.omega_i, g.omega_j, dt);
       tangent::add_spring_increment(ft, g.v_rel, vn, g.n, kt * dt);
       double excess = 0.0;
       out.sliding   = cap(ft, limit, excess);
-      if constexpr (F::energy)
-        if (out.sliding && kt > 0.0)
-          dissipation->friction += tangent::magnitude(ft) * excess / kt; // |f_t| times the slip
+      if constexpr (F::energy) // |f_t| times the slip (excess is 0 unless sliding)
+        {
+          const double work = tangent::magnitude(ft) * excess / kt;
+          dissipation->friction += kt > 0.0 ? work : 0.0;
+        }
       tangent::add_to_force(out.f, ft, g.n);
     }
   } // namespace parts
@@ -212,17 +249,20 @@ namespace fe2dem::micro
       return stiffness > 0.0 ? stiffness : 2.25 * kn * mu_r * mu_r * r_eff * r_eff;
     }
 
-    template <int dim, bool energy>
+    template <int dim, class F>
     void apply(Rot<dim> &moment, const ContactGeometry<dim> &g, double kn, double fn, double dt,
                ContactDissipation *dissipation) const
     {
-      tangent::rotate_with_contact(moment, g.n, g.omega_i, g.omega_j, dt);
+      tangent::rotate_with_contact<F::small_twist>(moment, g.n, g.omega_i, g.omega_j, dt);
       const double kr = k_r(kn, g.r_eff);
       moment -= kr * dt * tangent::rolling_rate(g.omega_i, g.omega_j, g.n);
       double excess = 0.0;
-      if (cap(moment, mu_r * g.r_eff * std::max(fn, 0.0), excess))
-        if constexpr (energy)
-          dissipation->rolling += tangent::magnitude(moment) * excess / kr;
+      cap(moment, mu_r * g.r_eff * std::max(fn, 0.0), excess);
+      if constexpr (F::energy) // excess is 0 unless the moment is at its cap
+        {
+          const double work = tangent::magnitude(moment) * excess / kr;
+          dissipation->rolling += kr > 0.0 ? work : 0.0;
+        }
     }
   };
 } // namespace fe2dem::micro

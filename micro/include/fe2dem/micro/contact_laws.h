@@ -70,7 +70,7 @@ namespace fe2dem::micro
         parts::coulomb_spring<dim, F>(out, h.ft, g, vn, p.kt, p.friction, dt, dissipation);
       if constexpr (F::rolling)
         {
-          p.rolling.apply<dim, F::energy>(moment, g, p.kn, out.fn, dt, dissipation);
+          p.rolling.apply<dim, F>(moment, g, p.kn, out.fn, dt, dissipation);
           out.couple = moment;
         }
       return out;
@@ -161,7 +161,7 @@ namespace fe2dem::micro
                                       dissipation);
       if constexpr (F::rolling)
         {
-          p.rolling.apply<dim, F::energy>(moment, g, kn, out.fn, dt, dissipation);
+          p.rolling.apply<dim, F>(moment, g, kn, out.fn, dt, dissipation);
           out.couple = moment;
         }
       return out;
