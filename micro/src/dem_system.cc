@@ -258,7 +258,7 @@ namespace fe2dem::micro
     static_assert(sizeof(History) == hw * sizeof(double), "a contact history must be made of doubles");
     struct alignas(64) Lanes
     {
-      double n[dim][block], v[dim][block], overlap[block], m_eff[block], r_eff[block];
+      double n[dim][block], v[dim][block], overlap[block], inv_mass_sum[block], radius_product[block], radius_sum[block];
       double omega_i[n_rot][block], omega_j[n_rot][block];
       double history[hw][block], moment[n_rot][block];
       double f[dim][block], couple[n_rot][block], dashpot[block], friction[block], rolling[block];
@@ -363,9 +363,10 @@ namespace fe2dem::micro
               }
             for (int k = 0; k < dim; ++k)
               lanes.n[k][b] = n[k], lanes.v[k][b] = v_rel[k];
-            if constexpr (Law::uses_effective_radius || F::rolling) // a division per contact otherwise
-              lanes.r_eff[b] = bi.radius * bj.radius / sumr;
-            lanes.m_eff[b] = 1.0 / (bi.inv_mass + bj.inv_mass);
+            // r_eff and m_eff are divided in the law's SIMD loop
+            if constexpr (Law::uses_effective_radius || F::rolling)
+              lanes.radius_product[b] = bi.radius * bj.radius, lanes.radius_sum[b] = sumr;
+            lanes.inv_mass_sum[b] = bi.inv_mass + bj.inv_mass;
             // the contact's history (and rolling moment) into the lanes
             double h[hw];
             std::memcpy(h, static_cast<const void *>(&history[c]), sizeof(History));
@@ -393,8 +394,11 @@ namespace fe2dem::micro
                   }
               else
                 g.omega_i = g.omega_j = w_cell;
-              g.r_eff = Law::uses_effective_radius || F::rolling ? lanes.r_eff[b] : 0.0;
-              g.m_eff = lanes.m_eff[b];
+              if constexpr (Law::uses_effective_radius || F::rolling) // a division per contact otherwise
+                g.r_eff = lanes.radius_product[b] / lanes.radius_sum[b];
+              else
+                g.r_eff = 0.0;
+              g.m_eff = 1.0 / lanes.inv_mass_sum[b];
               double h_in[hw];
               for (int k = 0; k < hw; ++k)
                 h_in[k] = lanes.history[k][b];

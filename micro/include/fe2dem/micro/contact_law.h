@@ -74,6 +74,20 @@ namespace fe2dem::micro
     for (int k = 0; k < 3; ++k)
       h[k] *= factor;
   }
+  /// a = b in components.
+  inline void copy_components(double &a, double b) { a = b; }
+  inline void copy_components(Vec<3> &a, const Vec<3> &b)
+  {
+    for (int k = 0; k < 3; ++k)
+      a[k] = b[k];
+  }
+  /// a += s b in components.
+  inline void add_scaled(double &a, double s, double b) { a += s * b; }
+  inline void add_scaled(Vec<3> &a, double s, const Vec<3> &b)
+  {
+    for (int k = 0; k < 3; ++k)
+      a[k] += s * b[k];
+  }
   inline double squared_length(double a) { return a * a; }
   inline double squared_length(const Vec<3> &a) { return a[0] * a[0] + a[1] * a[1] + a[2] * a[2]; }
 
@@ -167,8 +181,10 @@ namespace fe2dem::micro
     inline double rolling_rate(double omega_i, double omega_j, const Vec<2> &) { return omega_j - omega_i; }
     inline Vec<3> rolling_rate(const Vec<3> &omega_i, const Vec<3> &omega_j, const Vec<3> &n)
     {
-      const Vec<3> w = omega_j - omega_i;
-      return w - w.dot(n) * n;
+      // in components, as scale_in_place
+      const double wx = omega_j[0] - omega_i[0], wy = omega_j[1] - omega_i[1], wz = omega_j[2] - omega_i[2];
+      const double wn = wx * n[0] + wy * n[1] + wz * n[2];
+      return Vec<3>(wx - wn * n[0], wy - wn * n[1], wz - wn * n[2]);
     }
 
     /// The same tangential force seen from the other particle: the force on i is -f_t; in 2D the
@@ -255,7 +271,7 @@ namespace fe2dem::micro
     {
       tangent::rotate_with_contact<F::small_twist>(moment, g.n, g.omega_i, g.omega_j, dt);
       const double kr = k_r(kn, g.r_eff);
-      moment -= kr * dt * tangent::rolling_rate(g.omega_i, g.omega_j, g.n);
+      add_scaled(moment, -kr * dt, tangent::rolling_rate(g.omega_i, g.omega_j, g.n));
       double excess = 0.0;
       cap(moment, mu_r * g.r_eff * std::max(fn, 0.0), excess);
       if constexpr (F::energy) // excess is 0 unless the moment is at its cap

@@ -71,7 +71,7 @@ namespace fe2dem::micro
       if constexpr (F::rolling)
         {
           p.rolling.apply<dim, F>(moment, g, p.kn, out.fn, dt, dissipation);
-          out.couple = moment;
+          copy_components(out.couple, moment); // not Eigen's SSE copy: see scale_in_place
         }
       return out;
     }
@@ -162,7 +162,7 @@ namespace fe2dem::micro
       if constexpr (F::rolling)
         {
           p.rolling.apply<dim, F>(moment, g, kn, out.fn, dt, dissipation);
-          out.couple = moment;
+          copy_components(out.couple, moment); // not Eigen's SSE copy: see scale_in_place
         }
       return out;
     }
