@@ -4,6 +4,8 @@
 #   usage: bench/compare_peers.sh [PEERS_DIR]      (default ../shared/peers; about 15 minutes)
 # Installs yade and lammps from Debian if missing, copies the peer scripts to a scratch folder, prepares
 # their compacted states, then times the shear loop of every code, single core, and prints the table.
+# fe2dem and LAMMPS run in FE2DEM_COMPARE_ROUNDS alternating pairs (default 5): the machine's speed drifts
+# by 10-20 % within minutes, so the table gives the median of the pair ratios and their range.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 peers_src=${1:-$root/../shared/peers}
@@ -32,12 +34,13 @@ fi
 results="$work/results.jsonl"; : > "$results"
 run_fe2dem() {  # N TILE STEPS [extra options]
   OMP_NUM_THREADS=1 "$root/build/bin/fe2dem-bench-dem" --n "$1" --tile "$2" --steps "$3" "${@:4}" --json |
-    python3 -c "import sys,json; d=json.load(sys.stdin); d['tool']='fe2dem'; print(json.dumps(d))" >> "$results"
+    python3 -c "import sys,json; d=json.load(sys.stdin); d['tool']='fe2dem'; d['round']=$round; print(json.dumps(d))" >> "$results"
 }
 run_lammps() {   # N STEPS (not "lmp": that would shadow the LAMMPS binary)
   (cd lammps && OMP_NUM_THREADS=1 lmp -in in.shear -var N "$1" -var NSTEPS "$2" -var TAG cmp \
      -log ../logs/lmp_cmp_$1.log > ../logs/lmp_cmp_$1.out 2>&1)
-  python3 lammps/parse_lmp.py logs/lmp_cmp_$1.log "$1" 1 cmp logs | sed -n 's/^SHEAR //p' >> "$results"
+  python3 lammps/parse_lmp.py logs/lmp_cmp_$1.log "$1" 1 cmp logs | sed -n 's/^SHEAR //p' |
+    python3 -c "import sys,json; d=json.loads(sys.stdin.read()); d['round']=$round; print(json.dumps(d))" >> "$results"
 }
 run_yade() {   # N STEPS
   (cd yade && OMP_NUM_THREADS=1 yade -j1 -n -x rve_peri.py shear "$1" cundall "$2" cmp > ../logs/yade_cmp_$1.log 2>&1)
@@ -48,28 +51,39 @@ run_floor() {   # N STEPS
     python3 -c "import sys,re; l=sys.stdin.read(); g=lambda k: float(re.search(k+r'=(\S+)', l).group(1)); import json; print(json.dumps(dict(tool='floor', N=int(g('N')), contact_steps_per_s=g('contact_steps_per_s'), particle_steps_per_s=g('particle_steps_per_s'))))" >> "$results"
 }
 q=${FE2DEM_COMPARE_STEPS_DIVISOR:-1}   # > 1 for a quick trial of the script itself
-echo "timing (single core): fe2dem, LAMMPS, YADE, floor ..."
-# fe2dem shears the very packing LAMMPS compacted (same contacts), then its own compaction for scaling
-run_fe2dem 1000 1 $((20000 / q)) --lammps-dump logs/lmp_state_1000.dump; run_lammps 1000 $((20000 / q)); run_yade 1000 $((20000 / q)); run_floor 1000 $((4000 / q))
-run_fe2dem 8000 1 $((20000 / q)) --lammps-dump logs/lmp_state_8000.dump; run_lammps 8000 $((20000 / q)); run_yade 8000 $((5000 / q)); run_floor 8000 $((1000 / q))
+rounds=${FE2DEM_COMPARE_ROUNDS:-5}
+echo "timing (single core): fe2dem and LAMMPS in $rounds alternating pairs, YADE, floor ..."
+# fe2dem shears the very packing LAMMPS compacted (same contacts)
+for round in $(seq 1 "$rounds"); do
+  for n in 1000 8000; do
+    run_fe2dem $n 1 $((20000 / q)) --lammps-dump logs/lmp_state_$n.dump; run_lammps $n $((20000 / q))
+  done
+done
+round=1
+run_yade 1000 $((20000 / q)); run_floor 1000 $((4000 / q))
+run_yade 8000 $((5000 / q)); run_floor 8000 $((1000 / q))
 # the growth N = 64000 over N = 1000, both sizes in one process along the same path (bench/growth.sh)
 OMP_NUM_THREADS=1 "$root/build/bin/fe2dem-bench-dem" --n 1000 --growth 4 --steps $((1000 / q)) --json |
   python3 -c "import sys,json; d=json.load(sys.stdin); d['tool']='fe2dem-growth'; print(json.dumps(d))" >> "$results"
 python3 - "$results" <<'PY'
-import json, sys
+import json, statistics, sys
 rows = [json.loads(l) for l in open(sys.argv[1])]
-def get(tool, n):
-    for r in rows:
-        if r.get('tool') == tool and (r.get('N') or r.get('n_particles')) == n and r.get('compaction_steps', 0) == 0:
-            return r.get('contact_steps_per_s') or r.get('contact_steps_per_second'), r.get('particle_steps_per_s') or r.get('particle_steps_per_second')
-    return None, None
-print("| N | fe2dem contact-steps/s | LAMMPS | YADE | floor | fe2dem/LAMMPS | fe2dem/YADE | ns per contact-step (fe2dem) |")
+def rates(tool, n):  # contact-steps per second of the shear runs, in round order
+    out = []
+    for r in sorted((r for r in rows if r.get('tool') == tool and (r.get('N') or r.get('n_particles')) == n
+                     and r.get('compaction_steps', 0) == 0), key=lambda r: r.get('round', 1)):
+        out.append(r.get('contact_steps_per_s') or r.get('contact_steps_per_second'))
+    return out
+print("| N | fe2dem contact-steps/s | LAMMPS | YADE | floor | fe2dem/LAMMPS (range) | fe2dem/YADE | ns per contact-step (fe2dem) |")
 print("|---|---|---|---|---|---|---|---|")
 for n in (1000, 8000):
-    f, _ = get('fe2dem', n); l, _ = get('lammps', n); y, _ = get('yade', n); fl, _ = get('floor', n)
+    f, l, y, fl = rates('fe2dem', n), rates('lammps', n), rates('yade', n), rates('floor', n)
+    med = lambda v: statistics.median(v) if v else None
     fmt = lambda v: '%.3e' % v if v else '-'
-    ratio = lambda a, b: '%.2f' % (a / b) if a and b else '-'
-    print(f"| {n} | {fmt(f)} | {fmt(l)} | {fmt(y)} | {fmt(fl)} | {ratio(f, l)} | {ratio(f, y)} | {1e9 / f:.1f} |")
+    pairs = [a / b for a, b in zip(f, l)]
+    lam = ('%.2f (%.2f-%.2f, %d pairs)' % (med(pairs), min(pairs), max(pairs), len(pairs))) if pairs else '-'
+    yad = '%.2f' % (med(f) / med(y)) if f and y else '-'
+    print(f"| {n} | {fmt(med(f))} | {fmt(med(l))} | {fmt(med(y))} | {fmt(med(fl))} | {lam} | {yad} | {1e9 / med(f):.1f} |")
 g = next((r for r in rows if r.get('tool') == 'fe2dem-growth'), None)
 if g:
     print(f"\ncost per particle-step, N = 64000 (4^3 tiles of the N = 1000 packing) vs N = 1000, in one process: "
