@@ -359,7 +359,10 @@ namespace fe2dem::micro
                     lanes.omega_j[k][b] = rot_component(omega_j, k);
                   }
                 if constexpr (dim == 3) // no twist in 2D
-                  twist2_max = std::max(twist2_max, tangent::twist_squared(omega_i, omega_j, Vec<3>(n[0], n[1], n[2]), dt));
+                  {
+                    const double theta = tangent::twist_angle(omega_i, omega_j, Vec<3>(n[0], n[1], n[2]), dt);
+                    twist2_max         = std::max(twist2_max, theta * theta);
+                  }
               }
             for (int k = 0; k < dim; ++k)
               lanes.n[k][b] = n[k], lanes.v[k][b] = v_rel[k];

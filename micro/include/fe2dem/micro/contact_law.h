@@ -120,6 +120,17 @@ namespace fe2dem::micro
       return d;
     }
 
+    /// Twist angle of the contact frame in one step: theta = (omega_i + omega_j) . n dt / 2, the mean spin
+    /// of the pair about the normal.
+    inline double twist_angle(const Vec<3> &omega_i, const Vec<3> &omega_j, const Vec<3> &n, double dt)
+    {
+      return 0.5 * dt *
+             ((omega_i[0] + omega_j[0]) * n[0] + (omega_i[1] + omega_j[1]) * n[1] + (omega_i[2] + omega_j[2]) * n[2]);
+    }
+    /// theta^2 is below 1e-6 in rotate_with_contact when it is below small_twist_bound here (a margin for
+    /// the round-off of two evaluations of one expression).
+    constexpr double small_twist_bound = 0.9e-6;
+
     /// Carries a tangential history with its contact from the last step's plane to the current one:
     /// projection onto the plane normal to n with the magnitude kept, then the twist about n by the
     /// mean spin of the pair (the rotation of the contact frame; YADE ScGeom, Šmilauer 2010, sec. 2.2).
@@ -148,10 +159,8 @@ namespace fe2dem::micro
       const double scale        = y < 1e-6 ? scale_series : scale_exact;
       const double px = scale * (hx - hn * nx), py = scale * (hy - hn * ny), pz = scale * (hz - hn * nz);
       // twist about n by theta = mean spin . n dt: h cos(theta) + (n x h) sin(theta), series for small theta
-      const double theta = 0.5 * dt *
-                           ((omega_i[0] + omega_j[0]) * nx + (omega_i[1] + omega_j[1]) * ny +
-                            (omega_i[2] + omega_j[2]) * nz);
-      const double t2 = theta * theta;
+      const double theta = twist_angle(omega_i, omega_j, n, dt);
+      const double t2    = theta * theta;
       double       c  = 1.0 - 0.5 * t2 * (1.0 - t2 * (1.0 / 12.0));
       double       s  = theta * (1.0 - t2 * (1.0 / 6.0) * (1.0 - t2 * (1.0 / 20.0)));
       if constexpr (!small_twist)
@@ -165,17 +174,6 @@ namespace fe2dem::micro
       h[1] = keep ? ry : 0.0;
       h[2] = keep ? rz : 0.0;
     }
-
-    /// theta^2 of rotate_with_contact (3D); theta is below 1e-3 there when this is below small_twist_bound
-    /// (a margin for the round-off of the two evaluations).
-    inline double twist_squared(const Vec<3> &omega_i, const Vec<3> &omega_j, const Vec<3> &n, double dt)
-    {
-      const double theta = 0.5 * dt *
-                           ((omega_i[0] + omega_j[0]) * n[0] + (omega_i[1] + omega_j[1]) * n[1] +
-                            (omega_i[2] + omega_j[2]) * n[2]);
-      return theta * theta;
-    }
-    constexpr double small_twist_bound = 0.9e-6;
 
     /// Rolling: relative rotation rate of j with respect to i, normal to the contact axis in 3D.
     inline double rolling_rate(double omega_i, double omega_j, const Vec<2> &) { return omega_j - omega_i; }
