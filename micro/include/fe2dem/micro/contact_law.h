@@ -88,8 +88,6 @@ namespace fe2dem::micro
     for (int k = 0; k < 3; ++k)
       a[k] += s * b[k];
   }
-  inline double squared_length(double a) { return a * a; }
-  inline double squared_length(const Vec<3> &a) { return a[0] * a[0] + a[1] * a[1] + a[2] * a[2]; }
 
   namespace tangent
   {
@@ -191,7 +189,7 @@ namespace fe2dem::micro
     inline void reverse(Vec<3> &ft) { ft = -ft; }
 
     inline double magnitude(double a) { return std::abs(a); }
-    inline double magnitude(const Vec<3> &a) { return std::sqrt(squared_length(a)); }
+    inline double magnitude(const Vec<3> &a) { return std::sqrt(squared_norm(a)); }
   } // namespace tangent
 
   /// Coulomb cap |h| <= limit; returns true if the contact slides, and the slip (|trial| - limit).
@@ -199,7 +197,7 @@ namespace fe2dem::micro
   template <class T>
   inline bool cap(T &h, double limit, double &excess)
   {
-    const double sq     = squared_length(h);
+    const double sq     = squared_norm(h);
     const double mag    = std::sqrt(sq);
     const bool   slides = sq > limit * limit;
     const double ratio  = limit / mag, slip = mag - limit;

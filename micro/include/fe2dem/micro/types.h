@@ -47,7 +47,8 @@ namespace fe2dem::micro
   inline double  rot_component(const Eigen::Vector3d &a, int k) { return a[k]; }
 
   inline double squared_norm(double a) { return a * a; }
-  inline double squared_norm(const Vec<3> &a) { return a.squaredNorm(); }
+  /// in components: Eigen's SSE code on a 3-vector keeps the contact law's loop out of SIMD lanes
+  inline double squared_norm(const Vec<3> &a) { return a[0] * a[0] + a[1] * a[1] + a[2] * a[2]; }
   inline double dot_rot(double a, double b) { return a * b; }
   inline double dot_rot(const Vec<3> &a, const Vec<3> &b) { return a.dot(b); }
 
