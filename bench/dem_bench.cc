@@ -24,8 +24,10 @@ namespace
     int           tile  = 1;
     std::string   gas, dump;
     bool          json = false;
-    double        skin = 0.2;
+    double        skin = IntegrationParameters{}.skin_ratio;
+    double        search_skin = 0; ///< 0: the default, at least the Verlet skin
     int           growth = 0; ///< with K > 1: N and its K^dim replicas stepped in turn in this process
+    double        versus_skin = 0, versus_search_skin = 0; ///< > 0: the same shear with these skins, in turn
   };
 
   [[noreturn]] void usage(const char *why)
@@ -36,9 +38,12 @@ namespace
                  "  --tile K   compact N particles, then shear the K^dim periodic replicas (N K^dim particles)\n"
                  "  --gas FILE start from a peer gas file (../shared/peers/common/gen_init.py) instead\n"
                  "  --lammps-dump FILE  shear the peers' compacted LAMMPS state (no compaction)\n"
-                 "  --skin S   Verlet skin over the smallest radius for the shear (default 0.2)\n"
+                 "  --skin S   Verlet skin over the smallest radius for the shear (default 0.03)\n"
+                 "  --search-skin S  skin of the linked-cell search over the smallest radius (default 0.4)\n"
                  "  --growth K cost per particle-step of the K^dim replicas over that of N: both shear the same\n"
-                 "             S steps in alternating slices of equal work, so that both see the same machine\n",
+                 "             S steps in alternating slices of equal work, so that both see the same machine\n"
+                 "  --versus-skin S,SS  the same shear with Verlet skin S and search skin SS, stepped in turn\n"
+                 "             with the first in slices of 50 steps: the cost ratio of the two settings\n",
                  why);
     std::exit(2);
   }
@@ -70,6 +75,15 @@ namespace
               o.dump = value();
             else if (arg == "--skin")
               o.skin = std::stod(value());
+            else if (arg == "--search-skin")
+              o.search_skin = std::stod(value());
+            else if (arg == "--versus-skin")
+              {
+                const std::string v     = value();
+                const auto        comma = v.find(',');
+                o.versus_skin           = std::stod(v.substr(0, comma));
+                o.versus_search_skin    = comma == std::string::npos ? o.versus_skin : std::stod(v.substr(comma + 1));
+              }
             else if (arg == "--growth")
               o.growth = std::stoi(value());
             else if (arg == "--json")
@@ -90,12 +104,54 @@ namespace
       usage("--n >= 2, --tile >= 1, --steps >= 1, --growth >= 2");
     if (o.growth > 0 && o.tile > 1)
       usage("--growth K tiles the packing itself: no --tile with it");
+    if (o.versus_skin > 0 && o.growth > 0)
+      usage("--versus-skin and --growth are two different comparisons");
     return o;
   }
 
   double seconds_since(std::chrono::steady_clock::time_point t0)
   {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+
+  /// --versus-skin: systems a and b shear the same S steps in turn, 50 steps each, so that each pair of
+  /// slices sees the same machine; their time ratio is the speed of b's skins over a's.
+  template <int dim, class Path>
+  int versus(const Options &o, DemSystem<dim, LinearSpringDashpot> a, DemSystem<dim, LinearSpringDashpot> b,
+             const Path &path)
+  {
+    using Clock                   = std::chrono::steady_clock;
+    const auto              H0    = a.cell().matrix();
+    constexpr unsigned long slice = 50;
+    double                  t_a = 0.0, t_b = 0.0, contacts = 0.0;
+    std::vector<double>     ratios;
+    for (unsigned long k0 = 0; k0 < o.steps; k0 += slice)
+      {
+        const unsigned long k1 = std::min(o.steps, k0 + slice);
+        auto                t0 = Clock::now();
+        for (unsigned long k = k0 + 1; k <= k1; ++k)
+          a.step(path(k) * H0), contacts += a.n_touching();
+        const double dt_a = seconds_since(t0);
+        t0                = Clock::now();
+        for (unsigned long k = k0 + 1; k <= k1; ++k)
+          b.step(path(k) * H0);
+        const double dt_b = seconds_since(t0);
+        t_a += dt_a, t_b += dt_b;
+        ratios.push_back(dt_a / dt_b);
+      }
+    std::sort(ratios.begin(), ratios.end());
+    auto quantile = [&](double q) { return ratios[static_cast<std::size_t>(q * (ratios.size() - 1) + 0.5)]; };
+    a.compute_forces(), b.compute_forces();
+    const double sa = a.diagnostics().stress(0, 1), sb = b.diagnostics().stress(0, 1);
+    std::printf("{\"dim\": %d, \"n_particles\": %zu, \"n_steps\": %lu, \"slices\": %zu, "
+                "\"ns_per_contact_step_a\": %.2f, \"ns_per_contact_step_b\": %.2f, \"speedup\": %.4f, "
+                "\"speedup_slice_median\": %.4f, \"speedup_slice_q1\": %.4f, \"speedup_slice_q3\": %.4f, "
+                "\"pairs_a\": %zu, \"pairs_b\": %zu, \"rebuilds_a\": %lu, \"rebuilds_b\": %lu, "
+                "\"refilters_a\": %lu, \"refilters_b\": %lu, \"sigma_xy_a\": %.4f, \"sigma_xy_b\": %.4f}\n",
+                dim, a.n_particles(), o.steps, ratios.size(), 1e9 * t_a / contacts, 1e9 * t_b / contacts, t_a / t_b,
+                quantile(0.5), quantile(0.25), quantile(0.75), a.pairs().size(), b.pairs().size(), a.n_rebuilds(),
+                b.n_rebuilds(), a.n_refilters(), b.n_refilters(), sa, sb);
+    return 0;
   }
 
   /// --growth: the large system shears its S steps in slices of 10; after each slice the small one runs
@@ -202,6 +258,8 @@ namespace
       dense = tile(dense, o.tile);
     integration.local_damping = 0.0;
     integration.skin_ratio    = o.skin;
+    integration.search_skin_ratio =
+      o.search_skin > 0.0 ? o.search_skin : std::max(IntegrationParameters{}.search_skin_ratio, o.skin);
     law.friction              = 0.5;
     auto sheared = [&](const Packing<dim> &packing) {
       System system(packing.cell, packing.x, packing.radius, law, integration);
@@ -217,6 +275,13 @@ namespace
     };
     if (o.growth > 1)
       return growth(o, sheared(dense), sheared(tile(dense, o.growth)), path);
+    if (o.versus_skin > 0)
+      {
+        System a = sheared(dense);
+        integration.skin_ratio        = o.versus_skin;
+        integration.search_skin_ratio = std::max(o.versus_skin, o.versus_search_skin);
+        return versus(o, std::move(a), sheared(dense), path);
+      }
 
     System       shear        = sheared(dense);
     const double prep_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_prep).count();
@@ -240,12 +305,13 @@ namespace
                   "\"contact_steps_per_second\": %.4e, \"ns_per_contact_step\": %.2f, "
                   "\"compaction_steps\": %lu, \"compaction_converged\": %s, \"packing_fraction_compacted\": %.4f, "
                   "\"coordination_compacted\": %.3f, \"pressure_compacted\": %.1f, \"shear_strain\": %.4f, "
-                  "\"sigma_xy\": %.2f, \"pressure\": %.1f, \"coordination\": %.3f, \"n_rebuilds\": %lu, "
+                  "\"sigma_xy\": %.2f, \"pressure\": %.1f, \"coordination\": %.3f, \"n_rebuilds\": %lu, \"n_refilters\": %lu, "
                   "\"preparation_seconds\": %.2f, \"n_pairs\": %zu}\n",
                   dim, shear.n_particles(), o.steps, contacts, wall, n * o.steps / wall, contacts * o.steps / wall,
                   1e9 * wall / (contacts * o.steps), rep.steps, rep.converged ? "true" : "false",
                   rep.packing_fraction, rep.coordination, rep.pressure, gamma_dot * dt * o.steps,
-                  d.stress(0, 1), d.pressure, d.coordination, shear.n_rebuilds(), prep_seconds, shear.pairs().size());
+                  d.stress(0, 1), d.pressure, d.coordination, shear.n_rebuilds(), shear.n_refilters(), prep_seconds,
+                  shear.pairs().size());
     else
       {
         std::printf("compaction: %lu steps (%s), phi = %.4f, Z = %.3f, p = %.1f Pa\n", rep.steps,

@@ -46,6 +46,8 @@ namespace fe2dem::micro
     require(dim == 3 || thickness > 0.0, "thickness", thickness, "> 0 m");
     require(local_damping >= 0.0 && local_damping < 1.0, "local damping", local_damping, "[0, 1)");
     require(skin_ratio > 0.0 && skin_ratio <= 2.0, "verlet skin", skin_ratio, "(0, 2] times the smallest radius");
+    require(search_skin_ratio >= skin_ratio && search_skin_ratio <= 4.0, "search skin", search_skin_ratio,
+            "[verlet skin, 4] times the smallest radius");
     require(time_step_safety > 0.0 && time_step_safety <= 1.0, "time step safety factor", time_step_safety, "(0, 1]");
     require(coordination_estimate >= 0.0, "coordination for time step", coordination_estimate, ">= 0");
     require(runaway_factor > 1.0, "runaway kinetic energy factor", runaway_factor, "> 1");

@@ -593,8 +593,13 @@ namespace fe2dem::micro
     with_features(Law::has_tangential(law_), Law::has_rolling(law_), integration_.track_energy,
                   integration_.kinetic_stress, [&](auto features) { integrate<decltype(features)>(H_next); });
     forces_current_ = false;
-    if (needs_rebuild(cell_.matrix()))
-      rebuild_neighbor_list();
+    if (needs_refilter(cell_.matrix()))
+      {
+        if (needs_search(cell_.matrix()))
+          rebuild_neighbor_list();
+        else
+          refilter_verlet_list();
+      }
   }
 
   template <int dim, class Law>
@@ -722,10 +727,77 @@ namespace fe2dem::micro
   // l = (I + E) l_ref + H (ds_j - ds_i), E = H H_ref^{-1} - I, its distance stays above r_i + r_j while
   // 2 max|H ds| + |E| (2 r_max + skin) < skin (|E| the Frobenius norm bounds the spectral norm).
   template <int dim, class Law>
-  bool DemSystem<dim, Law>::needs_rebuild(const Mat<dim> &H) const
+  bool DemSystem<dim, Law>::needs_refilter(const Mat<dim> &H) const
   {
     const double strain = (H * H_ref_.inverse() - Mat<dim>::Identity()).norm();
     return 2.0 * std::sqrt(max_displacement_sq_) + strain * (2.0 * max_radius_ + skin_) >= skin_;
+  }
+
+  // The same bound for the search: a pair outside it had |l| >= r_i + r_j + search skin at the search;
+  // it is still beyond r_i + r_j + skin (so that a refilter finds every pair the Verlet list needs) while
+  // 2 max|H ds| + |E_search| (2 r_max + search skin) < search skin - skin, ds the motion since the search.
+  template <int dim, class Law>
+  bool DemSystem<dim, Law>::needs_search(const Mat<dim> &H) const
+  {
+    const double strain = (H * H_search_ref_.inverse() - Mat<dim>::Identity()).norm();
+    double       max_d2 = 0.0;
+    for (std::size_t i = 0; i < p_.size(); ++i)
+      max_d2 = std::max(max_d2, (H * (p_.s[i] - s_search_ref_[i])).squaredNorm());
+    return 2.0 * std::sqrt(max_d2) + strain * (2.0 * max_radius_ + search_skin_) >= search_skin_ - skin_;
+  }
+
+  template <int dim, class Law>
+  PairList DemSystem<dim, Law>::within_verlet_skin(const PairList &rows) const
+  {
+    const auto offsets = cell_.image_offsets();
+    PairList   kept;
+    for (std::size_t c = 0; c < rows.size(); ++c)
+      {
+        const uint32_t i = rows.i[c], j = rows.j[c];
+        const double   reach = p_.radius[i] + p_.radius[j] + skin_;
+        if ((p_.x[j] - p_.x[i] + offsets[rows.image[c]]).squaredNorm() < reach * reach)
+          {
+            kept.i.push_back(i);
+            kept.j.push_back(j);
+            kept.image.push_back(rows.image[c]);
+          }
+      }
+    return kept;
+  }
+
+  template <int dim, class Law>
+  void DemSystem<dim, Law>::refilter_verlet_list()
+  {
+    sync_particles(); // p_.x from the packed lines, which stay current
+    PairList fresh = within_verlet_skin(search_pairs_);
+    // both lists are subsequences of the search rows in their order: a row kept keeps its history, a
+    // row dropped is apart by more than the skin (the next pass would reset its history), a new row was
+    // outside the old list and so apart since the last refilter (zero history)
+    const bool            rolling = !rolling_moment_.empty();
+    std::vector<History>  merged(fresh.size(), zero_history<History>());
+    std::vector<Rot<dim>> merged_moment(rolling ? fresh.size() : 0, RotationTraits<dim>::zero());
+    std::size_t           o = 0;
+    for (std::size_t c = 0; c < fresh.size(); ++c)
+      {
+        while (o < pairs_.size() && std::tie(pairs_.i[o], pairs_.j[o], pairs_.image[o]) <
+                                        std::tie(fresh.i[c], fresh.j[c], fresh.image[c]))
+          ++o;
+        if (o < pairs_.size() && pairs_.i[o] == fresh.i[c] && pairs_.j[o] == fresh.j[c] &&
+            pairs_.image[o] == fresh.image[c])
+          {
+            merged[c] = history_[o];
+            if (rolling)
+              merged_moment[c] = rolling_moment_[o];
+          }
+      }
+    pairs_          = std::move(fresh);
+    history_        = std::move(merged);
+    rolling_moment_ = std::move(merged_moment);
+    s_ref_               = p_.s;
+    H_ref_               = cell_.matrix();
+    max_displacement_sq_ = 0.0;
+    zero_plan_current_   = false; // the plan names the rows' first particles
+    ++n_refilters_;
   }
 
   template <int dim, class Law>
@@ -747,8 +819,12 @@ namespace fe2dem::micro
           if (s >= 1.0) // round-off of s - floor(s)
             s -= 1.0, ++wrap[i][k];
         }
-    // 2. spatial re-sort: memory order follows the linked-cell order
-    const LinkedCells<dim> grid(cell_, 2.0 * max_radius_ + skin_);
+    // 2. spatial re-sort: memory order follows the linked-cell order. The search skin is the prm's, or
+    // less where the cell is too thin for it (never below the Verlet skin: LinkedCells refuses that cell)
+    const double r_min = *std::min_element(p_.radius.begin(), p_.radius.end());
+    const double width = cell_.perpendicular_widths().minCoeff();
+    search_skin_ = std::max(skin_, std::min(integration_.search_skin_ratio * r_min, width - 2.0 * max_radius_));
+    const LinkedCells<dim> grid(cell_, 2.0 * max_radius_ + search_skin_);
     const std::vector<uint32_t> order = grid.spatial_order(p_.s);
     std::vector<uint32_t>       new_index(n);
     for (std::size_t k = 0; k < n; ++k)
@@ -788,9 +864,11 @@ namespace fe2dem::micro
     std::sort(old.begin(), old.end(),
               [](const Old &x, const Old &y) { return std::tie(x.i, x.j, x.image) < std::tie(y.i, y.j, y.image); });
 
-    // 4. new list and history merge (both sorted by (i, j, image))
-    PairList fresh;
-    grid.build_pairs(cell_, p_.s, p_.radius, skin_, fresh);
+    // 4. new search, the Verlet list from it, and the history merge (both sorted by (i, j, image))
+    grid.build_pairs(cell_, p_.s, p_.radius, search_skin_, search_pairs_);
+    for (std::size_t i = 0; i < n; ++i)
+      p_.x[i] = cell_.matrix() * p_.s[i];
+    PairList fresh = within_verlet_skin(search_pairs_);
     std::vector<History>  merged(fresh.size(), zero);
     std::vector<Rot<dim>> merged_moment(rolling ? fresh.size() : 0, no_moment);
     std::size_t           o = 0;
@@ -812,10 +890,10 @@ namespace fe2dem::micro
     history_        = std::move(merged);
     rolling_moment_ = std::move(merged_moment);
 
-    for (std::size_t i = 0; i < n; ++i)
-      p_.x[i] = cell_.matrix() * p_.s[i];
     s_ref_               = p_.s;
     H_ref_               = cell_.matrix();
+    s_search_ref_        = p_.s;
+    H_search_ref_        = cell_.matrix();
     max_displacement_sq_ = 0.0;
     ++n_rebuilds_;
   }

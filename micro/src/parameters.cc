@@ -84,7 +84,12 @@ namespace fe2dem::micro
     prm.declare_entry("thickness", "1", Double(), "2D only: disk thickness, m (mass pi rho r^2 t; stress per "
                                                   "unit length divided by t)");
     prm.declare_entry("local damping", "0", Double(), "Cundall's local non-viscous damping coefficient, [0,1)");
-    prm.declare_entry("verlet skin", "0.2", Double(), "Verlet skin divided by the smallest radius, (0,2]");
+    prm.declare_entry("verlet skin", "0.03", Double(),
+                      "Verlet skin divided by the smallest radius, (0,2]: the force pass tests the pairs within "
+                      "r_i + r_j + skin, taken again from the search rows when particles have moved by half of it");
+    prm.declare_entry("search skin", "0.4", Double(),
+                      "Skin of the linked-cell search divided by the smallest radius, [verlet skin, 4]: a new "
+                      "search (and spatial re-sort) only when the motion since the last one nears the difference");
     prm.declare_entry("time step safety factor", "0.9", Double(), "(0,1]");
     prm.declare_entry("coordination for time step", "0", Double(),
                       "Coordination number assumed by the critical time step before contacts exist (0: 2 dim + 1)");
@@ -103,6 +108,7 @@ namespace fe2dem::micro
     thickness             = prm.get_double("thickness");
     local_damping         = prm.get_double("local damping");
     skin_ratio            = prm.get_double("verlet skin");
+    search_skin_ratio     = prm.get_double("search skin");
     time_step_safety      = prm.get_double("time step safety factor");
     coordination_estimate = prm.get_double("coordination for time step");
     kinetic_stress        = prm.get_bool("kinetic stress");

@@ -244,6 +244,105 @@ TEST(ContactHistory, KeptThroughNeighbourListRebuilds)
   EXPECT_LT((s.stress() - reference.stress()).norm(), 1e-9 * reference.stress().norm());
 }
 
+TEST(ContactHistory, KeptThroughVerletListRefilters)
+{
+  // A refilter takes the Verlet list again from the search rows: every tangential force and rolling
+  // couple stays with its contact, and the run goes on as it would have without it (same particle
+  // order, same touching rows in the same order; round-off only where a chunk of rows changes between
+  // the twist's series and its exact form).
+  auto s = dense_packing<3>(300, 1e5, 0.5, 8);
+  {
+    auto law         = s.law_parameters();
+    law.rolling.mu_r = 0.1;
+    s.set_law_parameters(law);
+  }
+  const Mat<3> H0 = s.cell().matrix();
+  for (int k = 1; k <= 2000; ++k)
+    {
+      Mat<3> F = Mat<3>::Identity();
+      F(0, 1)  = 2e-5 * k;
+      s.step(F * H0);
+    }
+  ASSERT_GT(s.n_refilters(), 0u) << "the shear should have refiltered the list on its own";
+  s.compute_forces();
+  auto histories = [](const DemSystem<3, LinearSpringDashpot> &system) {
+    std::map<std::tuple<uint32_t, uint32_t, uint8_t>, std::pair<Vec<3>, Vec<3>>> values;
+    for (std::size_t c = 0; c < system.pairs().size(); ++c)
+      values[{system.pairs().i[c], system.pairs().j[c], system.pairs().image[c]}] = {system.histories()[c].ft,
+                                                                                   system.rolling_moments()[c]};
+    return values;
+  };
+  auto reference = s;
+  s.refilter_verlet_list();
+  ASSERT_NE(s.pairs().size(), reference.pairs().size()) << "the positions have moved since the last refilter";
+  const auto now = histories(s), was = histories(reference);
+  std::size_t loaded = 0;
+  for (const auto &[key, value] : was)
+    if (value.first.squaredNorm() > 0.0 || value.second.squaredNorm() > 0.0)
+      {
+        ++loaded;
+        ASSERT_TRUE(now.count(key)) << "contact " << std::get<0>(key) << "-" << std::get<1>(key) << " dropped";
+        EXPECT_EQ(now.at(key), value);
+      }
+  ASSERT_GT(loaded, 300u);
+  for (int k = 0; k < 200; ++k)
+    {
+      s.step(s.cell().matrix());
+      reference.step(reference.cell().matrix());
+    }
+  EXPECT_LT((s.stress() - reference.stress()).norm(), 1e-12 * reference.stress().norm());
+}
+
+namespace
+{
+  /// Touching pairs of the current configuration by an all-pairs search (minimum image; the cells of
+  /// the test are wide enough that no pair touches through two images).
+  template <int dim>
+  std::size_t touching_pairs_all_pairs(const DemSystem<dim, LinearSpringDashpot> &s)
+  {
+    const auto &p = s.particles();
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < p.size(); ++i)
+      for (std::size_t j = i + 1; j < p.size(); ++j)
+        n += s.cell().minimum_image(p.s[j] - p.s[i]).norm() < p.radius[i] + p.radius[j];
+    return n;
+  }
+
+  /// A Verlet skin of 0.01 r_min (refiltered every few steps) under a search skin only 0.04 r_min wider,
+  /// through a fast shear: if the refilter bound (needs_refilter) or the search bound (needs_search)
+  /// let a pair come within contact unseen, the all-pairs count would exceed the force pass's.
+  template <int dim>
+  void check_two_level_list(double shear_per_step, int steps)
+  {
+    auto                  packed = dense_packing<dim>(dim == 2 ? 200 : 300, 1e5, 0.5, 12);
+    IntegrationParameters ip     = packed.integration_parameters();
+    ip.skin_ratio = 0.01, ip.search_skin_ratio = 0.05;
+    DemSystem<dim, LinearSpringDashpot> s(PeriodicCell<dim>(packed.cell().matrix()), packed.particles().x,
+                                          packed.particles().radius, packed.law_parameters(), ip);
+    const Mat<dim> H0 = s.cell().matrix();
+    for (int k = 1; k <= steps; ++k)
+      {
+        Mat<dim> F = Mat<dim>::Identity();
+        F(0, 1)    = shear_per_step * k;
+        s.step(F * H0);
+        if (k % 5 == 0)
+          {
+            s.compute_forces(); // the pass of the next step: it counts the rows that touch now
+            ASSERT_EQ(s.n_touching(), touching_pairs_all_pairs(s)) << "step " << k;
+          }
+      }
+    EXPECT_GT(s.n_refilters(), 50u);
+    EXPECT_GT(s.n_rebuilds(), 3u) << "the searches should have been renewed during the shear";
+    EXPECT_GT(s.n_touching(), s.n_particles()) << "a dense packing";
+  }
+} // namespace
+
+TEST(VerletList, TwoLevelListMissesNoTouchingPair3D) { check_two_level_list<3>(1e-4, 3000); }
+TEST(VerletList, TwoLevelListMissesNoTouchingPairInACellShearedPast45Degrees2D)
+{
+  check_two_level_list<2>(4e-4, 3000); // gamma = 1.2: 50 degrees
+}
+
 namespace
 {
   /// Sets every spin to (omega, 0, 0) and every tangential history to f0 (a visit_state visitor).

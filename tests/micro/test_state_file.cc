@@ -35,11 +35,13 @@ namespace
         run.set_law_parameters(law);
       }
     const Mat<dim> H0  = run.cell().matrix();
-    shear(run, H0, 1, 1500); // tangential springs, sliding contacts, rebuilds
+    shear(run, H0, 1, 1500); // tangential springs, sliding contacts, refilters and rebuilds
     // one file per test: ctest runs the tests of this suite side by side
     const std::string path =
       ::testing::TempDir() + "state_" + std::to_string(dim) + "_" + std::to_string(seed) + ".h5";
     save_state(path, run);
+    const unsigned long refilters_at_save = run.n_refilters();
+    ASSERT_GT(refilters_at_save, 0u);
 
     Packing<dim> other = lattice_gas<dim>(10, 0.9e-3, 1.1e-3, 0.05, 99, dim == 2 ? 2e-3 : 1.0);
     DemSystem<dim, LinearSpringDashpot> restarted(other.cell, other.x, other.radius, run.law_parameters(),
@@ -50,6 +52,8 @@ namespace
     ASSERT_EQ(restarted.n_particles(), run.n_particles());
     EXPECT_EQ(restarted.step_count(), run.step_count());
     EXPECT_EQ(restarted.n_rebuilds(), run.n_rebuilds());
+    EXPECT_EQ(restarted.n_refilters(), run.n_refilters());
+    EXPECT_GT(run.n_refilters(), refilters_at_save) << "the list should be refiltered after the restart too";
     for (std::size_t i = 0; i < run.n_particles(); ++i)
       {
         ASSERT_EQ(restarted.particles().x[i], run.particles().x[i]) << "particle " << i;

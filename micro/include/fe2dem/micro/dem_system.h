@@ -24,7 +24,8 @@ namespace fe2dem::micro
     double density          = 2650; ///< kg/m^3
     double thickness        = 1.0;  ///< 2D only: disk (cylinder) thickness, m
     double local_damping    = 0.0;  ///< Cundall's non-viscous damping coefficient alpha in [0, 1)
-    double skin_ratio       = 0.2;  ///< Verlet skin / smallest radius
+    double skin_ratio       = 0.03; ///< Verlet skin / smallest radius: the rows the force pass runs over
+    double search_skin_ratio = 0.4; ///< skin of the linked-cell search / smallest radius (>= skin_ratio)
     double time_step_safety = 0.9;  ///< a time step above safety * critical is refused
     double coordination_estimate = 0.0; ///< Z used by the critical time step before contacts exist (0: 2 dim + 1)
     bool   kinetic_stress   = false;    ///< add the kinetic term of velocity fluctuations to the stress
@@ -134,6 +135,11 @@ namespace fe2dem::micro
     const Mat<dim> &contact_stress() const { return stress_contact_; }
     std::size_t     n_touching() const { return n_touching_; }
     unsigned long   n_rebuilds() const { return n_rebuilds_; }
+    /// Verlet lists taken again from the rows of the last linked-cell search (no search, no re-sort).
+    unsigned long   n_refilters() const { return n_refilters_; }
+    /// Rows of the last linked-cell search (within r_i + r_j + search skin then); pairs() is the part of
+    /// them within r_i + r_j + Verlet skin at the last refilter.
+    const PairList &search_pairs() const { return search_pairs_; }
 
     Diagnostics<dim> diagnostics() const;
     /// Affine (Voigt) contact-stiffness tangent C_ijkl = (1/V) sum_c K_ik l_j l_l with
@@ -159,6 +165,8 @@ namespace fe2dem::micro
     void zero_velocities();
     /// Forces a Verlet-list rebuild (wrap, spatial re-sort, pair search, history merge).
     void rebuild_neighbor_list();
+    /// Forces the Verlet list to be taken again from the rows of the last search (histories carried over).
+    void refilter_verlet_list();
 
     /// Visits every member that defines the state (for save/load; see state_file.h): visitor(name, member).
     /// Scratch buffers are rebuilt by every force pass and are not part of the state.
@@ -182,6 +190,9 @@ namespace fe2dem::micro
       visit("contacts/history", stored);
       visit("verlet/s_ref", s_ref_), visit("verlet/H_ref", H_ref_), visit("verlet/skin", skin_);
       visit("verlet/max_radius", max_radius_), visit("verlet/max_displacement_sq", max_displacement_sq_);
+      visit("search/i", search_pairs_.i), visit("search/j", search_pairs_.j), visit("search/image", search_pairs_.image);
+      visit("search/s_ref", s_search_ref_), visit("search/H_ref", H_search_ref_), visit("search/skin", search_skin_);
+      visit("step/n_refilters", n_refilters_);
       visit("step/L", L_), visit("step/stress_contact", stress_contact_), visit("step/stress_kinetic", stress_kinetic_);
       visit("step/n_touching", n_touching_), visit("step/n_sliding", n_sliding_), visit("step/time", time_);
       visit("step/steps", steps_), visit("step/n_rebuilds", n_rebuilds_), visit("energy", energy_);
@@ -203,7 +214,12 @@ namespace fe2dem::micro
     void sync_particles() const;
     /// The packed copies (positions, velocities, last forces) from p_, when p_ is newer.
     void refresh_packed();
-    bool needs_rebuild(const Mat<dim> &H) const;
+    bool needs_refilter(const Mat<dim> &H) const;
+    /// At a refilter: has the motion since the last search (max |H (s - s_search_ref)|, evaluated now)
+    /// used up the search skin?
+    bool needs_search(const Mat<dim> &H) const;
+    /// The search rows within r_i + r_j + skin_ at the positions p_.x.
+    PairList within_verlet_skin(const PairList &rows) const;
 
     PeriodicCell<dim>     cell_;
     /// Between steps the packed copies below hold the current x, v and the last forces, torques; p_'s
@@ -246,8 +262,16 @@ namespace fe2dem::micro
     std::vector<Rot<dim>>    spins_; ///< omega~ + cell spin
     Rot<dim>                 spins_cell_    = RotationTraits<dim>::zero(); ///< the cell spin in spins_
     bool                     spins_current_ = false; ///< spins_ = p_.omega + spins_cell_
-    std::vector<Vec<dim>> s_ref_;   ///< reduced positions at the last rebuild
-    Mat<dim>             H_ref_;    ///< cell at the last rebuild
+    /// Two-level Verlet list: the linked-cell search keeps the rows within r_i + r_j + search skin
+    /// (search_pairs_), the force pass runs over those within r_i + r_j + skin (pairs_), taken again from
+    /// search_pairs_ when the particles have moved by half the skin; a new search only when the motion
+    /// since the search could have brought a pair from outside it within the Verlet skin.
+    PairList              search_pairs_;
+    Mat<dim>              H_search_ref_; ///< cell at the last search
+    double                search_skin_ = 0; ///< skin of the last search (the prm's, or less in a thin cell)
+    std::vector<Vec<dim>> s_search_ref_; ///< reduced positions at the last search (read at refilters only)
+    std::vector<Vec<dim>> s_ref_;   ///< reduced positions at the last refilter (or search)
+    Mat<dim>             H_ref_;    ///< cell at the last refilter (or search)
     double               skin_ = 0, max_radius_ = 0;
     double               max_displacement_sq_ = 0; ///< max |H (s - s_ref)|^2 of the last step
 
@@ -255,7 +279,7 @@ namespace fe2dem::micro
     Mat<dim>    stress_contact_ = Mat<dim>::Zero(), stress_kinetic_ = Mat<dim>::Zero();
     std::size_t n_touching_ = 0, n_sliding_ = 0;
     double      time_ = 0;
-    unsigned long steps_ = 0, n_rebuilds_ = 0;
+    unsigned long steps_ = 0, n_rebuilds_ = 0, n_refilters_ = 0;
 
     EnergyBalance energy_;
     double        kinetic_energy_ = 0; ///< of the last step (half-step velocities)
