@@ -185,25 +185,33 @@ TEST(Conservation, EnergyWithoutDampingAndFrictionStaysBounded)
   EXPECT_LT(std::abs(late - early) / e0, 2e-3) << "drift";
 }
 
-TEST(ContactHistory, KeptThroughNeighbourListRebuilds)
+namespace
 {
-  // Shear a frictional packing until contacts carry tangential springs and particles crossed the cell
-  // boundary; a forced rebuild (wrap, spatial re-sort, new pair search) must keep every tangential
-  // force and every rolling-resistance couple, seen as acting on the particle with the larger id.
-  auto s = dense_packing<3>(300, 1e5, 0.5, 8);
+  /// A frictional packing with rolling resistance, sheared and compressed for the given steps, so that
+  /// contacts carry tangential springs and rolling couples and particles have crossed the cell boundary.
+  DemSystem<3, LinearSpringDashpot> sheared_with_rolling_resistance(int steps)
   {
+    auto s = dense_packing<3>(300, 1e5, 0.5, 8);
     auto law         = s.law_parameters();
     law.rolling.mu_r = 0.1;
     s.set_law_parameters(law);
+    const Mat<3> H0 = s.cell().matrix();
+    for (int k = 1; k <= steps; ++k)
+      {
+        Mat<3> F = Mat<3>::Identity();
+        F(0, 1)  = 2e-5 * k;
+        F(1, 1)  = 1.0 - 1e-5 * k;
+        s.step(F * H0);
+      }
+    return s;
   }
-  const Mat<3> H0 = s.cell().matrix();
-  for (int k = 1; k <= 3000; ++k)
-    {
-      Mat<3> F = Mat<3>::Identity();
-      F(0, 1)  = 2e-5 * k;
-      F(1, 1)  = 1.0 - 1e-5 * k;
-      s.step(F * H0);
-    }
+} // namespace
+
+TEST(ContactHistory, KeptThroughNeighbourListRebuilds)
+{
+  // A forced rebuild (wrap, spatial re-sort, new pair search) must keep every tangential force and
+  // every rolling-resistance couple, seen as acting on the particle with the larger id.
+  auto s = sheared_with_rolling_resistance(3000);
   s.compute_forces();
   auto snapshot = [&](bool moments) {
     std::map<std::pair<uint32_t, uint32_t>, Vec<3>> values;
@@ -250,19 +258,7 @@ TEST(ContactHistory, KeptThroughVerletListRefilters)
   // couple stays with its contact, and the run goes on as it would have without it (same particle
   // order, same touching rows in the same order; round-off only where a chunk of rows changes between
   // the twist's series and its exact form).
-  auto s = dense_packing<3>(300, 1e5, 0.5, 8);
-  {
-    auto law         = s.law_parameters();
-    law.rolling.mu_r = 0.1;
-    s.set_law_parameters(law);
-  }
-  const Mat<3> H0 = s.cell().matrix();
-  for (int k = 1; k <= 2000; ++k)
-    {
-      Mat<3> F = Mat<3>::Identity();
-      F(0, 1)  = 2e-5 * k;
-      s.step(F * H0);
-    }
+  auto s = sheared_with_rolling_resistance(2000);
   ASSERT_GT(s.n_refilters(), 0u) << "the shear should have refiltered the list on its own";
   s.compute_forces();
   auto histories = [](const DemSystem<3, LinearSpringDashpot> &system) {
