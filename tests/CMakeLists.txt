@@ -36,6 +36,8 @@ add_test(NAME fe2dem-rve.command-line
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/fe2dem_rve.sh $<TARGET_FILE:fe2dem-rve> ${CMAKE_SOURCE_DIR}/prm/rve)
 add_test(NAME fe2dem-bench-dem.growth
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/bench_growth.sh $<TARGET_FILE:fe2dem-bench-dem>)
+add_test(NAME fe2dem-bench-dem.versus-skin
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/bench_versus.sh $<TARGET_FILE:fe2dem-bench-dem>)
 add_test(NAME fe2dem.command-line
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/fe2dem_macro.sh $<TARGET_FILE:fe2dem> ${MPIEXEC_EXECUTABLE} ${CMAKE_SOURCE_DIR}/prm)
 add_test(NAME fe2.end-to-end
