@@ -4,8 +4,10 @@
 #include <fe2dem/micro/state_bytes.h>
 
 #include <cstring>
+#include <iomanip>
 #include <map>
 #include <mutex>
+#include <sstream>
 
 namespace fe2dem::coupling
 {
@@ -13,6 +15,13 @@ namespace fe2dem::coupling
 
   namespace
   {
+    std::string three_digits(double x)
+    {
+      std::ostringstream out;
+      out << std::setprecision(3) << x;
+      return out.str();
+    }
+
     template <int dim>
     Mat<dim> to_mat(const Tensor2<dim> &t)
     {
@@ -60,7 +69,7 @@ namespace fe2dem::coupling
                       ? "the RVE lost all its contacts (the packing came apart under tension or dilation)"
                       : "the RVE came apart: " + std::to_string(r.diagnostics.n_contacts) +
                           " contacts left, mechanical coordination " +
-                          std::to_string(r.diagnostics.mechanical_coordination) + " below the " +
+                          three_digits(r.diagnostics.mechanical_coordination) + " below the " +
                           std::to_string(dim + 1) + " a rigid network needs";
       }
     return a;
