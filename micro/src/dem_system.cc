@@ -726,11 +726,20 @@ namespace fe2dem::micro
   // Verlet-list validity: a pair outside the list had |l_ref| >= r_i + r_j + skin; with
   // l = (I + E) l_ref + H (ds_j - ds_i), E = H H_ref^{-1} - I, its distance stays above r_i + r_j while
   // 2 max|H ds| + |E| (2 r_max + skin) < skin (|E| the Frobenius norm bounds the spectral norm).
+  // How far a pair may have come since a list was made, for a list within r_i + r_j + skin:
+  // 2 max|H ds| + |E| (2 r_max + skin).
+  template <int dim, class Law>
+  double DemSystem<dim, Law>::approach_bound(double max_d2, const Mat<dim> &H, const Mat<dim> &H_then,
+                                             double skin) const
+  {
+    const double strain = (H * H_then.inverse() - Mat<dim>::Identity()).norm();
+    return 2.0 * std::sqrt(max_d2) + strain * (2.0 * max_radius_ + skin);
+  }
+
   template <int dim, class Law>
   bool DemSystem<dim, Law>::needs_refilter(const Mat<dim> &H) const
   {
-    const double strain = (H * H_ref_.inverse() - Mat<dim>::Identity()).norm();
-    return 2.0 * std::sqrt(max_displacement_sq_) + strain * (2.0 * max_radius_ + skin_) >= skin_;
+    return approach_bound(max_displacement_sq_, H, H_ref_, skin_) >= skin_;
   }
 
   // The same bound for the search: a pair outside it had |l| >= r_i + r_j + search skin at the search;
@@ -739,11 +748,10 @@ namespace fe2dem::micro
   template <int dim, class Law>
   bool DemSystem<dim, Law>::needs_search(const Mat<dim> &H) const
   {
-    const double strain = (H * H_search_ref_.inverse() - Mat<dim>::Identity()).norm();
-    double       max_d2 = 0.0;
+    double max_d2 = 0.0;
     for (std::size_t i = 0; i < p_.size(); ++i)
       max_d2 = std::max(max_d2, (H * (p_.s[i] - s_search_ref_[i])).squaredNorm());
-    return 2.0 * std::sqrt(max_d2) + strain * (2.0 * max_radius_ + search_skin_) >= search_skin_ - skin_;
+    return approach_bound(max_d2, H, H_search_ref_, search_skin_) >= search_skin_ - skin_;
   }
 
   template <int dim, class Law>
@@ -766,33 +774,51 @@ namespace fe2dem::micro
   }
 
   template <int dim, class Law>
-  void DemSystem<dim, Law>::refilter_verlet_list()
+  bool DemSystem<dim, Law>::carries_state(std::size_t row) const
   {
-    sync_particles(); // p_.x from the packed lines, which stay current
-    PairList fresh = within_verlet_skin(search_pairs_);
-    // both lists are subsequences of the search rows in their order: a row kept keeps its history, a
-    // row dropped is apart by more than the skin (the next pass would reset its history), a new row was
-    // outside the old list and so apart since the last refilter (zero history)
-    const bool            rolling = !rolling_moment_.empty();
+    const History zero = zero_history<History>();
+    return std::memcmp(static_cast<const void *>(&history_[row]), &zero, sizeof(History)) != 0 ||
+           (!rolling_moment_.empty() && !(rolling_moment_[row] == RotationTraits<dim>::zero()));
+  }
+
+  template <int dim, class Law>
+  void DemSystem<dim, Law>::carry_over(PairList &&fresh, const std::vector<CarriedRow> &old)
+  {
+    const bool            rolling = Law::has_rolling(law_);
     std::vector<History>  merged(fresh.size(), zero_history<History>());
     std::vector<Rot<dim>> merged_moment(rolling ? fresh.size() : 0, RotationTraits<dim>::zero());
     std::size_t           o = 0;
-    for (std::size_t c = 0; c < fresh.size(); ++c)
+    for (std::size_t c = 0; c < fresh.size() && o < old.size(); ++c)
       {
-        while (o < pairs_.size() && std::tie(pairs_.i[o], pairs_.j[o], pairs_.image[o]) <
-                                        std::tie(fresh.i[c], fresh.j[c], fresh.image[c]))
+        const auto key = std::make_tuple(fresh.i[c], fresh.j[c], fresh.image[c]);
+        while (o < old.size() && std::make_tuple(old[o].i, old[o].j, old[o].image) < key)
           ++o;
-        if (o < pairs_.size() && pairs_.i[o] == fresh.i[c] && pairs_.j[o] == fresh.j[c] &&
-            pairs_.image[o] == fresh.image[c])
+        if (o < old.size() && std::make_tuple(old[o].i, old[o].j, old[o].image) == key)
           {
-            merged[c] = history_[o];
-            if (rolling)
-              merged_moment[c] = rolling_moment_[o];
+            merged[c] = history_[old[o].row];
+            if (old[o].reversed)
+              Law::reverse(merged[c]);
+            if (rolling) // the couple on j; seen from the other particle it changes sign
+              merged_moment[c] = old[o].reversed ? Rot<dim>(-rolling_moment_[old[o].row]) : rolling_moment_[old[o].row];
           }
       }
     pairs_          = std::move(fresh);
     history_        = std::move(merged);
     rolling_moment_ = std::move(merged_moment);
+  }
+
+  template <int dim, class Law>
+  void DemSystem<dim, Law>::refilter_verlet_list()
+  {
+    sync_particles(); // p_.x from the packed lines, which stay current
+    // both lists are subsequences of the search rows in their order: a row kept keeps its history, a
+    // row dropped is apart by more than the skin (the next pass would reset its history), a new row was
+    // outside the old list and so apart since the last refilter (zero history)
+    std::vector<CarriedRow> old;
+    for (std::size_t c = 0; c < pairs_.size(); ++c)
+      if (carries_state(c))
+        old.push_back({pairs_.i[c], pairs_.j[c], pairs_.image[c], static_cast<uint32_t>(c), false});
+    carry_over(within_verlet_skin(search_pairs_), old);
     s_ref_               = p_.s;
     H_ref_               = cell_.matrix();
     max_displacement_sq_ = 0.0;
@@ -832,25 +858,14 @@ namespace fe2dem::micro
     p_.permute(order);
 
     // 3. old rows re-keyed to the new indices and images, sorted
-    struct Old
-    {
-      uint32_t i, j;
-      uint8_t  image;
-      uint32_t row;
-      bool     reversed;
-    };
-    std::vector<Old> old;
+    if (Law::has_rolling(law_) && rolling_moment_.size() != pairs_.size()) // the first list
+      rolling_moment_.assign(pairs_.size(), RotationTraits<dim>::zero());
+    std::vector<CarriedRow> old;
     old.reserve(pairs_.size());
-    const History  zero      = zero_history<History>();
-    const bool     rolling   = Law::has_rolling(law_);
-    const Rot<dim> no_moment = RotationTraits<dim>::zero();
-    if (rolling && rolling_moment_.size() != pairs_.size()) // the first list
-      rolling_moment_.assign(pairs_.size(), no_moment);
     for (std::size_t c = 0; c < pairs_.size(); ++c)
       {
-        if (std::memcmp(static_cast<const void *>(&history_[c]), &zero, sizeof(History)) == 0 &&
-            (!rolling || rolling_moment_[c] == no_moment))
-          continue; // nothing to keep
+        if (!carries_state(c))
+          continue;
         const uint32_t i = pairs_.i[c], j = pairs_.j[c];
         IVec           shift = ImageCode<dim>::decode(pairs_.image[c]) + wrap[j] - wrap[i];
         uint32_t       a = new_index[i], b = new_index[j];
@@ -861,34 +876,15 @@ namespace fe2dem::micro
           continue;
         old.push_back({a, b, static_cast<uint8_t>(ImageCode<dim>::encode(shift)), static_cast<uint32_t>(c), reversed});
       }
-    std::sort(old.begin(), old.end(),
-              [](const Old &x, const Old &y) { return std::tie(x.i, x.j, x.image) < std::tie(y.i, y.j, y.image); });
+    std::sort(old.begin(), old.end(), [](const CarriedRow &x, const CarriedRow &y) {
+      return std::tie(x.i, x.j, x.image) < std::tie(y.i, y.j, y.image);
+    });
 
     // 4. new search, the Verlet list from it, and the history merge (both sorted by (i, j, image))
     grid.build_pairs(cell_, p_.s, p_.radius, search_skin_, search_pairs_);
     for (std::size_t i = 0; i < n; ++i)
       p_.x[i] = cell_.matrix() * p_.s[i];
-    PairList fresh = within_verlet_skin(search_pairs_);
-    std::vector<History>  merged(fresh.size(), zero);
-    std::vector<Rot<dim>> merged_moment(rolling ? fresh.size() : 0, no_moment);
-    std::size_t           o = 0;
-    for (std::size_t c = 0; c < fresh.size() && o < old.size(); ++c)
-      {
-        const auto key = std::make_tuple(fresh.i[c], fresh.j[c], fresh.image[c]);
-        while (o < old.size() && std::make_tuple(old[o].i, old[o].j, old[o].image) < key)
-          ++o;
-        if (o < old.size() && std::make_tuple(old[o].i, old[o].j, old[o].image) == key)
-          {
-            merged[c] = history_[old[o].row];
-            if (old[o].reversed)
-              Law::reverse(merged[c]);
-            if (rolling) // the couple on j; seen from the other particle it changes sign
-              merged_moment[c] = old[o].reversed ? Rot<dim>(-rolling_moment_[old[o].row]) : rolling_moment_[old[o].row];
-          }
-      }
-    pairs_          = std::move(fresh);
-    history_        = std::move(merged);
-    rolling_moment_ = std::move(merged_moment);
+    carry_over(within_verlet_skin(search_pairs_), old);
 
     s_ref_               = p_.s;
     H_ref_               = cell_.matrix();

@@ -220,6 +220,19 @@ namespace fe2dem::micro
     bool needs_search(const Mat<dim> &H) const;
     /// The search rows within r_i + r_j + skin_ at the positions p_.x.
     PairList within_verlet_skin(const PairList &rows) const;
+    double   approach_bound(double max_d2, const Mat<dim> &H, const Mat<dim> &H_then, double skin) const;
+    /// An old row re-keyed for a new list (reversed: i and j swapped), sorted by (i, j, image).
+    struct CarriedRow
+    {
+      uint32_t i, j;
+      uint8_t  image;
+      uint32_t row;
+      bool     reversed;
+    };
+    /// Does row c hold a history or rolling moment to carry over?
+    bool carries_state(std::size_t row) const;
+    /// Makes fresh the Verlet list, with the histories and rolling moments of the old rows it keeps.
+    void carry_over(PairList &&fresh, const std::vector<CarriedRow> &old);
 
     PeriodicCell<dim>     cell_;
     /// Between steps the packed copies below hold the current x, v and the last forces, torques; p_'s
