@@ -137,9 +137,6 @@ namespace fe2dem::micro
     unsigned long   n_rebuilds() const { return n_rebuilds_; }
     /// Verlet lists taken again from the rows of the last linked-cell search (no search, no re-sort).
     unsigned long   n_refilters() const { return n_refilters_; }
-    /// Rows of the last linked-cell search (within r_i + r_j + search skin then); pairs() is the part of
-    /// them within r_i + r_j + Verlet skin at the last refilter.
-    const PairList &search_pairs() const { return search_pairs_; }
 
     Diagnostics<dim> diagnostics() const;
     /// Affine (Voigt) contact-stiffness tangent C_ijkl = (1/V) sum_c K_ik l_j l_l with
