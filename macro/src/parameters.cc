@@ -120,6 +120,9 @@ namespace fe2dem::macro
     prm.declare_entry("degree", "1", Patterns::Integer(1, 4), "polynomial degree of the FE_Q displacement");
     prm.declare_entry("quadrature points", "0", Patterns::Integer(0, 8),
                       "Gauss points per direction (0: degree + 1); every one is a material point");
+    prm.declare_entry("volumetric strain", "pointwise", Patterns::Selection("pointwise|cell mean"),
+                      "cell mean: every Gauss point of a cell takes the cell's mean volumetric strain (B-bar, mean "
+                      "dilatation), which keeps Q1 from locking under isochoric flow (plasticity, critical state)");
     prm.leave_subsection();
   }
 
@@ -128,6 +131,7 @@ namespace fe2dem::macro
     prm.enter_subsection("Finite element");
     degree            = prm.get_integer("degree");
     quadrature_points = prm.get_integer("quadrature points");
+    mean_dilatation   = prm.get("volumetric strain") == "cell mean";
     prm.leave_subsection();
   }
 

@@ -181,6 +181,12 @@ namespace fe2dem::macro
       Assembly assemble(const LA &u_owned, const AffineConstraints<double> &constraints, bool with_matrix, double time,
                         double load_increment_from = -1);
       void     solve_linear(LA &du);
+      /// The strain operators B[q][i] = sym grad N_i(x_q) of a cell. With `volumetric strain = cell
+      /// mean` their volumetric part is the cell's mean one (B-bar: Hughes 1980, IJNME 15:1413; Hughes,
+      /// The Finite Element Method, 2000, Sec. 4.5.2): B_i + (mean div N_i - div N_i(x_q)) / dim 1.
+      void     strain_operators(const FEValues<dim> &fe_values, std::vector<std::vector<SymmetricTensor<2, dim>>> &B) const;
+      /// The material points' strains of a cell from `ghosted`, with the same volumetric part as B.
+      void     point_strains(const FEValues<dim> &fe_values, std::vector<SymmetricTensor<2, dim>> &strains) const;
       double   largest_strain_of(const LA &du);
       bool     newton_step(double t_old, double t_new, StepRecord &record, std::string &failure);
       void     record_step(const StepRecord &record, double wall);
@@ -472,6 +478,54 @@ namespace fe2dem::macro
     }
 
     template <int dim>
+    void QuasistaticSolver<dim>::strain_operators(const FEValues<dim>                                &fe_values,
+                                                  std::vector<std::vector<SymmetricTensor<2, dim>>> &B) const
+    {
+      const FEValuesExtractors::Vector displacement(0);
+      const unsigned int               n_q = fe_values.n_quadrature_points, n_dofs = fe_values.dofs_per_cell;
+      B.resize(n_q);
+      for (unsigned int q = 0; q < n_q; ++q)
+        {
+          B[q].resize(n_dofs);
+          for (unsigned int i = 0; i < n_dofs; ++i)
+            B[q][i] = fe_values[displacement].symmetric_gradient(i, q);
+        }
+      if (!prm.discretization.mean_dilatation)
+        return;
+      double cell_volume = 0;
+      for (unsigned int q = 0; q < n_q; ++q)
+        cell_volume += fe_values.JxW(q);
+      for (unsigned int i = 0; i < n_dofs; ++i)
+        {
+          double mean_div = 0;
+          for (unsigned int q = 0; q < n_q; ++q)
+            mean_div += trace(B[q][i]) * fe_values.JxW(q);
+          mean_div /= cell_volume;
+          for (unsigned int q = 0; q < n_q; ++q)
+            B[q][i] += ((mean_div - trace(B[q][i])) / dim) * unit_symmetric_tensor<dim>();
+        }
+    }
+
+    template <int dim>
+    void QuasistaticSolver<dim>::point_strains(const FEValues<dim>                  &fe_values,
+                                               std::vector<SymmetricTensor<2, dim>> &strains) const
+    {
+      const FEValuesExtractors::Vector displacement(0);
+      fe_values[displacement].get_function_symmetric_gradients(ghosted, strains);
+      if (!prm.discretization.mean_dilatation)
+        return;
+      double cell_volume = 0, mean_dilatation = 0;
+      for (unsigned int q = 0; q < strains.size(); ++q)
+        {
+          cell_volume += fe_values.JxW(q);
+          mean_dilatation += trace(strains[q]) * fe_values.JxW(q);
+        }
+      mean_dilatation /= cell_volume;
+      for (auto &e : strains)
+        e += ((mean_dilatation - trace(e)) / dim) * unit_symmetric_tensor<dim>();
+    }
+
+    template <int dim>
     typename QuasistaticSolver<dim>::Assembly
     QuasistaticSolver<dim>::assemble(const LA &u_owned, const AffineConstraints<double> &constraints, bool with_matrix,
                                      double time, double load_increment_from)
@@ -492,7 +546,7 @@ namespace fe2dem::macro
           if (cell->is_locally_owned())
             {
               fe_values.reinit(cell);
-              fe_values[displacement].get_function_symmetric_gradients(ghosted, strains);
+              point_strains(fe_values, strains);
               for (unsigned int q = 0; q < n_q; ++q, ++k)
                 for (unsigned int i = 0; i < dim; ++i)
                   for (unsigned int j = 0; j < dim; ++j)
@@ -548,7 +602,8 @@ namespace fe2dem::macro
       FullMatrix<double>                   cell_matrix(dofs_per_cell, dofs_per_cell);
       Vector<double>                       cell_rhs(dofs_per_cell), cell_internal(dofs_per_cell);
       std::vector<types::global_dof_index> dofs(dofs_per_cell);
-      std::vector<SymmetricTensor<2, dim>> grad(dofs_per_cell), c_grad(dofs_per_cell);
+      std::vector<std::vector<SymmetricTensor<2, dim>>> B;
+      std::vector<SymmetricTensor<2, dim>>              c_grad(dofs_per_cell);
       for (auto &f : neumann)
         f.function->set_time(time);
       std::array<double, dim * dim> stress_sum{}, strain_sum{};
@@ -564,6 +619,7 @@ namespace fe2dem::macro
             cell_matrix   = 0;
             cell_internal = 0;
             cell_rhs      = 0;
+            strain_operators(fe_values, B);
             std::array<double, dim * dim> cs{}, ce{};
             double                        cell_volume = 0;
             for (unsigned int q = 0; q < n_q; ++q, ++k)
@@ -571,8 +627,7 @@ namespace fe2dem::macro
                 const double                  jxw   = fe_values.JxW(q);
                 point_weights[k]                    = jxw;
                 const SymmetricTensor<2, dim> sigma = to_symmetric<dim>(responses[k].stress);
-                for (unsigned int i = 0; i < dofs_per_cell; ++i)
-                  grad[i] = fe_values[displacement].symmetric_gradient(i, q);
+                const auto                   &grad  = B[q];
                 // Internal force f_i = int B_i : sigma, tangent K_ij = int B_i : C : B_j (step-18).
                 for (unsigned int i = 0; i < dofs_per_cell; ++i)
                   cell_internal(i) += (grad[i] * sigma) * jxw;
@@ -687,15 +742,14 @@ namespace fe2dem::macro
     double QuasistaticSolver<dim>::largest_strain_of(const LA &du)
     {
       ghosted = du;
-      const FEValuesExtractors::Vector     displacement(0);
-      FEValues<dim>                        fe_values(mapping, fe, quadrature, update_gradients);
+      FEValues<dim>                        fe_values(mapping, fe, quadrature, update_gradients | update_JxW_values);
       std::vector<SymmetricTensor<2, dim>> strains(quadrature.size());
       double                               largest = 0;
       for (const auto &cell : dof_handler.active_cell_iterators())
         if (cell->is_locally_owned())
           {
             fe_values.reinit(cell);
-            fe_values[displacement].get_function_symmetric_gradients(ghosted, strains);
+            point_strains(fe_values, strains);
             for (const auto &e : strains)
               largest = std::max(largest, e.norm());
           }

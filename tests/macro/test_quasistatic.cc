@@ -16,6 +16,7 @@
 #include <cmath>
 #include <cstdint>
 #include <fstream>
+#include <iomanip>
 #include <map>
 #include <sstream>
 
@@ -71,9 +72,10 @@ namespace
   }
 
   template <int dim>
-  void check_patch(int degree, const std::string &linear_solver = "direct")
+  void check_patch(int degree, const std::string &linear_solver = "direct", bool mean_dilatation = false)
   {
     auto p = parse(patch_prm(dim, degree, output_folder("")));
+    p.discretization.mean_dilatation   = mean_dilatation;
     p.linear_solver.type               = linear_solver;
     p.linear_solver.relative_tolerance = 1e-14;
     auto       material = p.material.create<dim>();
@@ -190,6 +192,9 @@ TEST(PatchTest, Q1In3D) { check_patch<3>(1); }
 TEST(PatchTest, Q2In3D) { check_patch<3>(2); }
 TEST(PatchTest, Q1In3DWithCgAndAlgebraicMultigrid) { check_patch<3>(1, "cg amg"); }
 TEST(PatchTest, Q2In2DWithCgAndAlgebraicMultigrid) { check_patch<2>(2, "cg amg"); }
+// B-bar passes the patch test: a linear field has the same volumetric strain at every point of a cell.
+TEST(PatchTest, Q1In2DWithTheCellMeanDilatation) { check_patch<2>(1, "direct", true); }
+TEST(PatchTest, Q1In3DWithTheCellMeanDilatation) { check_patch<3>(1, "direct", true); }
 
 TEST(Kirsch, ConvergesAtTheExpectedOrders)
 {
@@ -225,6 +230,40 @@ TEST(Kirsch, ConvergesAtTheExpectedOrders)
     }
 }
 
+TEST(Kirsch, TheCellMeanDilatationKeepsQ1FromLockingNearIncompressibility)
+{
+  // Kirsch at nu = 0.4999 (plane strain: kappa = 3 - 4 nu). Pointwise Q1 locks: its L2 error stays at
+  // 4-6 % over refinements 1-4 (measured 6.1, 5.6, 5.1, 4.2 %); with the cell's mean volumetric
+  // strain it converges at order 2 as for a compressible material (1.07, 0.29, 0.076, 0.019 %).
+  const double nu = 0.4999, young = 1e9, mu = young / (2 * (1 + nu));
+  std::map<std::string, std::vector<double>> l2, h1;
+  for (const std::string volumetric : {"pointwise", "cell mean"})
+    for (int refinement = 2; refinement <= 3; ++refinement)
+      {
+        std::ostringstream constants;
+        constants << std::setprecision(15) << "S=1e6, a=0.5, mu=" << mu << ", kappa=" << 3 - 4 * nu;
+        std::string text = example("kirsch_2d.prm");
+        text = replace(text, "S=1e6, a=0.5, mu=384615384.615385, kappa=1.8", constants.str());
+        text = replace(text, "set Poisson's ratio = 0.3", "set Poisson's ratio = 0.4999");
+        text = replace(text, "set global refinements = 2", "set global refinements = " + std::to_string(refinement));
+        text = replace(text, "set degree = 1", "set degree = 1\n  set volumetric strain = " + volumetric);
+        text = replace(text, "output/macro/kirsch_2d", output_folder(volumetric.substr(0, 1) + std::to_string(refinement)));
+        auto p                = parse(text);
+        p.output.write_fields = false;
+        p.output.print_newton = false;
+        auto       material   = p.material.create<2>();
+        const auto summary    = macro::run_quasistatic<2>(p, *material, MPI_COMM_WORLD);
+        ASSERT_TRUE(summary.completed) << summary.message;
+        l2[volumetric].push_back(summary.error_l2 / summary.exact_l2_norm);
+        h1[volumetric].push_back(summary.error_h1);
+      }
+  EXPECT_GT(std::log2(l2["cell mean"][0] / l2["cell mean"][1]), 1.8);
+  EXPECT_GT(std::log2(h1["cell mean"][0] / h1["cell mean"][1]), 0.9);
+  EXPECT_LT(l2["cell mean"][1], 1e-3);
+  EXPECT_GT(l2["pointwise"][1], 3e-2); // locked: the test fails if the option does nothing
+  EXPECT_LT(std::log2(l2["pointwise"][0] / l2["pointwise"][1]), 0.5);
+}
+
 namespace
 {
   /// prm/macro/plate_hole_plastic_2d.prm writing into this test's own folder.
@@ -246,10 +285,13 @@ namespace
   }
 } // namespace
 
-TEST(Newton, QuadraticConvergenceWithTheAlgorithmicTangent)
+namespace
+{
+  void check_quadratic_convergence(bool mean_dilatation)
 {
   auto p = plastic_plate();
   p.output.write_fields = false;
+  p.discretization.mean_dilatation = mean_dilatation;
   auto       material   = p.material.create<2>();
   const auto summary    = macro::run_quasistatic<2>(p, *material, MPI_COMM_WORLD);
   ASSERT_TRUE(summary.completed) << summary.message;
@@ -267,6 +309,11 @@ TEST(Newton, QuadraticConvergenceWithTheAlgorithmicTangent)
       EXPECT_LE(s.iterations, 8u) << "step " << s.step;
     }
 }
+} // namespace
+
+TEST(Newton, QuadraticConvergenceWithTheAlgorithmicTangent) { check_quadratic_convergence(false); }
+// B-bar's tangent, the sum of Bbar_i : C : Bbar_j, is consistent with its residual as well.
+TEST(Newton, QuadraticConvergenceWithTheAlgorithmicTangentAndTheCellMeanDilatation) { check_quadratic_convergence(true); }
 
 TEST(Newton, AStrainCorrectionLimitFixedOrGrowingKeepsTheSolution)
 {

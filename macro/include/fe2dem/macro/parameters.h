@@ -31,6 +31,8 @@ namespace fe2dem::macro
   struct DiscretizationParameters
   {
     unsigned int degree = 1, quadrature_points = 0; ///< 0: degree + 1 Gauss points per direction
+    /// Every Gauss point of a cell takes the cell's mean volumetric strain (B-bar), not its own.
+    bool mean_dilatation = false;
 
     static void declare(dealii::ParameterHandler &prm);
     void        parse(dealii::ParameterHandler &prm);
