@@ -797,6 +797,11 @@ namespace fe2dem::macro
       // Alg. 4.1, with the model |R(u + a du)| = (1 - a) |R(u)| of a Newton correction
       const double radius_start = np.maximum_strain_correction;
       double       radius       = radius_start;
+      // the iterate of least relative residual that passed the displacement and point tests: where a
+      // stagnated step goes back to (the material answers a strain from its committed state alone)
+      LA           u_best(owned, comm);
+      double       best_relative = std::numeric_limits<double>::infinity();
+      unsigned int best_it       = 0;
       for (unsigned int it = 1; it <= np.maximum_iterations; ++it)
         {
           try
@@ -864,6 +869,33 @@ namespace fe2dem::macro
                                    (stagnated && res.residual_norm <= np.stagnation_tolerance * reference);
           const bool increment_ok = it == 1 || du_norm <= np.displacement_tolerance * u_norm;
           const bool points_ok = np.accept_unrelaxed_points || res.n_not_converged == 0;
+          if (increment_ok && points_ok && res.residual_norm < best_relative * reference)
+            {
+              u_best        = u;
+              best_relative = res.residual_norm / reference;
+              best_it       = it;
+            }
+          if (stagnated && !residual_ok && best_relative <= np.stagnation_tolerance)
+            {
+              // The correction that found no decrease left |R| above the stagnation tolerance, an earlier
+              // iterate of this step is within it: accept that one, evaluated again.
+              LA back = u_best;
+              back.add(-1.0, u);
+              u   = u_best;
+              res = assemble(u, constraints_hom, false, t_new);
+              if (res.failed)
+                {
+                  failure = res.failure;
+                  return false;
+                }
+              record.iterations = it + 1;
+              log_iteration(it + 1, res.residual_norm, f_internal.l2_norm(), back.l2_norm(), 1.0, res.n_not_converged,
+                            res.first_not_converged);
+              record.stagnated = true;
+              pcout << "    stagnated at the material's noise floor: back to iterate " << best_it
+                    << ", accepted within Newton/stagnation tolerance" << std::endl;
+              return true;
+            }
           if (residual_ok && increment_ok && points_ok)
             {
               if (stagnated)

@@ -13,6 +13,7 @@
 
 #include <iostream>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <fstream>
@@ -637,4 +638,40 @@ int main(int argc, char **argv)
       delete listeners.Release(listeners.default_result_printer());
     }
   return RUN_ALL_TESTS();
+}
+
+TEST(Newton, AStagnatedStepGoesBackToItsBestIterateWithinTheStagnationTolerance)
+{
+  // The rough patch with a noise of 1e-6: the predictors leave relative residuals of 1.6e-4 and 1.3e-4
+  // (2 ranks: 1.8e-4, 7.7e-5), the first corrections stagnate at 6.0e-4 and 2.6e-4 (5.3e-4, 2.5e-4),
+  // and step 1 never gets below 4e-4 again in 30 iterations. With a stagnation tolerance of 2e-4 each
+  // step goes back to its predictor's iterate at the first stagnated correction; without that step 1
+  // would end at the iteration limit.
+  auto p                          = quiet_patch(0.5, 30);
+  p.time.maximum_cutbacks         = 0;
+  p.newton.residual_tolerance     = 1e-9;
+  p.newton.displacement_tolerance = 1;
+  p.newton.line_search_steps      = 3;
+  p.newton.stagnation_tolerance   = 2e-4;
+  p.output.print_newton           = true;
+  RoughElastic rough(1e-6, 1e-12);
+  ::testing::internal::CaptureStdout();
+  const auto        summary = macro::run_quasistatic<2>(p, rough, MPI_COMM_WORLD);
+  const std::string log     = ::testing::internal::GetCapturedStdout();
+  ASSERT_TRUE(summary.completed) << summary.message << log;
+  ASSERT_EQ(summary.steps.size(), 2u);
+  for (const auto &step : summary.steps)
+    {
+      EXPECT_TRUE(step.stagnated);
+      EXPECT_LT(step.iterations, 10u);
+      const auto &r = step.residuals;
+      ASSERT_GE(r.size(), 3u) << log;
+      // the accepted residual is the best earlier one, evaluated again to the last bit
+      EXPECT_EQ(r.back(), *std::min_element(r.begin(), r.end() - 1)) << "step " << step.step;
+      EXPECT_GT(r[r.size() - 2], r.back());
+    }
+  if (dealii::Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0)
+    {
+      EXPECT_NE(log.find("back to iterate 1, accepted within Newton/stagnation tolerance"), std::string::npos) << log;
+    }
 }
