@@ -197,6 +197,23 @@ TEST(PatchTest, Q2In2DWithCgAndAlgebraicMultigrid) { check_patch<2>(2, "cg amg")
 TEST(PatchTest, Q1In2DWithTheCellMeanDilatation) { check_patch<2>(1, "direct", true); }
 TEST(PatchTest, Q1In3DWithTheCellMeanDilatation) { check_patch<3>(1, "direct", true); }
 
+namespace
+{
+  /// A Kirsch prm text at a global refinement, with `finite_element` in place of "set degree = 1", run
+  /// without output into this test's folder + `tag`.
+  macro::RunSummary run_kirsch(std::string text, int refinement, const std::string &finite_element, const std::string &tag)
+  {
+    text = replace(text, "set global refinements = 2", "set global refinements = " + std::to_string(refinement));
+    text = replace(text, "set degree = 1", finite_element);
+    text = replace(text, "output/macro/kirsch_2d", output_folder(tag));
+    auto p                = parse(text);
+    p.output.write_fields = false;
+    p.output.print_newton = false;
+    auto material         = p.material.create<2>();
+    return macro::run_quasistatic<2>(p, *material, MPI_COMM_WORLD);
+  }
+} // namespace
+
 TEST(Kirsch, ConvergesAtTheExpectedOrders)
 {
   // prm/macro/kirsch_2d.prm: the exact Kirsch displacement on the outer edges. Expected orders
@@ -206,15 +223,8 @@ TEST(Kirsch, ConvergesAtTheExpectedOrders)
       std::vector<double> l2, h1, peak;
       for (int refinement = 1; refinement <= 3; ++refinement)
         {
-          std::string text = example("kirsch_2d.prm");
-          text = replace(text, "set global refinements = 2", "set global refinements = " + std::to_string(refinement));
-          text = replace(text, "set degree = 1", "set degree = " + std::to_string(degree));
-          text = replace(text, "output/macro/kirsch_2d", output_folder(std::to_string(degree) + std::to_string(refinement)));
-          auto p                  = parse(text);
-          p.output.write_fields   = false;
-          p.output.print_newton   = false;
-          auto       material     = p.material.create<2>();
-          const auto summary      = macro::run_quasistatic<2>(p, *material, MPI_COMM_WORLD);
+          const auto summary = run_kirsch(example("kirsch_2d.prm"), refinement, "set degree = " + std::to_string(degree),
+                                          std::to_string(degree) + std::to_string(refinement));
           ASSERT_TRUE(summary.completed) << summary.message;
           l2.push_back(summary.error_l2);
           h1.push_back(summary.error_h1);
@@ -246,14 +256,8 @@ TEST(Kirsch, TheCellMeanDilatationKeepsQ1FromLockingNearIncompressibility)
         std::string text = example("kirsch_2d.prm");
         text = replace(text, "S=1e6, a=0.5, mu=384615384.615385, kappa=1.8", constants.str());
         text = replace(text, "set Poisson's ratio = 0.3", "set Poisson's ratio = 0.4999");
-        text = replace(text, "set global refinements = 2", "set global refinements = " + std::to_string(refinement));
-        text = replace(text, "set degree = 1", "set degree = 1\n  set volumetric strain = " + volumetric);
-        text = replace(text, "output/macro/kirsch_2d", output_folder(volumetric.substr(0, 1) + std::to_string(refinement)));
-        auto p                = parse(text);
-        p.output.write_fields = false;
-        p.output.print_newton = false;
-        auto       material   = p.material.create<2>();
-        const auto summary    = macro::run_quasistatic<2>(p, *material, MPI_COMM_WORLD);
+        const auto summary = run_kirsch(text, refinement, "set degree = 1\n  set volumetric strain = " + volumetric,
+                                        volumetric.substr(0, 1) + std::to_string(refinement));
         ASSERT_TRUE(summary.completed) << summary.message;
         l2[volumetric].push_back(summary.error_l2 / summary.exact_l2_norm);
         h1[volumetric].push_back(summary.error_h1);
@@ -284,32 +288,29 @@ namespace
     p.time.maximum_cutbacks     = 0;
     return p;
   }
-} // namespace
 
-namespace
-{
   void check_quadratic_convergence(bool mean_dilatation)
-{
-  auto p = plastic_plate();
-  p.output.write_fields = false;
-  p.discretization.mean_dilatation = mean_dilatation;
-  auto       material   = p.material.create<2>();
-  const auto summary    = macro::run_quasistatic<2>(p, *material, MPI_COMM_WORLD);
-  ASSERT_TRUE(summary.completed) << summary.message;
-  ASSERT_EQ(summary.steps.size(), 5u);
-  for (const auto &s : summary.steps)
-    {
-      // Order estimates p = log(r_k+1 / r_k) / log(r_k / r_k-1) over the triples above round-off; the
-      // best one is ~2 for Newton with the consistent tangent, ~1 for a modified or secant tangent.
-      const auto  &r     = s.residuals;
-      double       order = 0;
-      for (std::size_t k = 1; k + 1 < r.size(); ++k)
-        if (r[k + 1] > 1e-11 * r[0] && r[k + 1] < r[k] && r[k] < r[k - 1])
-          order = std::max(order, std::log(r[k + 1] / r[k]) / std::log(r[k] / r[k - 1]));
-      EXPECT_GT(order, 1.8) << "step " << s.step;
-      EXPECT_LE(s.iterations, 8u) << "step " << s.step;
-    }
-}
+  {
+    auto p = plastic_plate();
+    p.output.write_fields = false;
+    p.discretization.mean_dilatation = mean_dilatation;
+    auto       material   = p.material.create<2>();
+    const auto summary    = macro::run_quasistatic<2>(p, *material, MPI_COMM_WORLD);
+    ASSERT_TRUE(summary.completed) << summary.message;
+    ASSERT_EQ(summary.steps.size(), 5u);
+    for (const auto &s : summary.steps)
+      {
+        // Order estimates p = log(r_k+1 / r_k) / log(r_k / r_k-1) over the triples above round-off; the
+        // best one is ~2 for Newton with the consistent tangent, ~1 for a modified or secant tangent.
+        const auto  &r     = s.residuals;
+        double       order = 0;
+        for (std::size_t k = 1; k + 1 < r.size(); ++k)
+          if (r[k + 1] > 1e-11 * r[0] && r[k + 1] < r[k] && r[k] < r[k - 1])
+            order = std::max(order, std::log(r[k + 1] / r[k]) / std::log(r[k] / r[k - 1]));
+        EXPECT_GT(order, 1.8) << "step " << s.step;
+        EXPECT_LE(s.iterations, 8u) << "step " << s.step;
+      }
+  }
 } // namespace
 
 TEST(Newton, QuadraticConvergenceWithTheAlgorithmicTangent) { check_quadratic_convergence(false); }
@@ -451,13 +452,23 @@ namespace
   }
 } // namespace
 
+namespace
+{
+  /// Two steps of the patch, no cutback, a residual tolerance the RoughElastic noise keeps out of reach.
+  macro::Parameters rough_patch()
+  {
+    auto p                          = quiet_patch(0.5, 30);
+    p.time.maximum_cutbacks         = 0;
+    p.newton.residual_tolerance     = 1e-9;
+    p.newton.displacement_tolerance = 1;
+    p.newton.line_search_steps      = 3;
+    return p;
+  }
+} // namespace
+
 TEST(Newton, AStagnatedResidualIsAcceptedOnlyBelowTheStagnationTolerance)
 {
-  auto p                      = quiet_patch(0.5, 30);
-  p.time.maximum_cutbacks     = 0;
-  p.newton.residual_tolerance = 1e-9;
-  p.newton.displacement_tolerance = 1;
-  p.newton.line_search_steps = 3;
+  auto p = rough_patch();
   // noise of 1e-6 (strain) on a patch strain of about 1e-3: a relative residual floor of about 1e-3
   RoughElastic rough(1e-6, 1e-12);
   const auto   stuck = macro::run_quasistatic<2>(p, rough, MPI_COMM_WORLD);
@@ -492,6 +503,38 @@ TEST(Newton, AStagnatedResidualIsAcceptedOnlyBelowTheStagnationTolerance)
   const auto   below = macro::run_quasistatic<2>(p, rough_below, MPI_COMM_WORLD);
   EXPECT_FALSE(below.completed);
 }
+TEST(Newton, AStagnatedStepGoesBackToItsBestIterateWithinTheStagnationTolerance)
+{
+  // The rough patch with a noise of 1e-6: the predictors leave relative residuals of 1.6e-4 and 1.3e-4
+  // (2 ranks: 1.8e-4, 7.7e-5), the first corrections stagnate at 6.0e-4 and 2.6e-4 (5.3e-4, 2.5e-4),
+  // and step 1 never gets below 4e-4 again in 30 iterations. With a stagnation tolerance of 2e-4 each
+  // step goes back to its predictor's iterate at the first stagnated correction; without that step 1
+  // would end at the iteration limit.
+  auto p                        = rough_patch();
+  p.newton.stagnation_tolerance = 2e-4;
+  p.output.print_newton           = true;
+  RoughElastic rough(1e-6, 1e-12);
+  ::testing::internal::CaptureStdout();
+  const auto        summary = macro::run_quasistatic<2>(p, rough, MPI_COMM_WORLD);
+  const std::string log     = ::testing::internal::GetCapturedStdout();
+  ASSERT_TRUE(summary.completed) << summary.message << log;
+  ASSERT_EQ(summary.steps.size(), 2u);
+  for (const auto &step : summary.steps)
+    {
+      EXPECT_TRUE(step.stagnated);
+      EXPECT_LT(step.iterations, 10u);
+      const auto &r = step.residuals;
+      ASSERT_GE(r.size(), 3u) << log;
+      // the accepted residual is the best earlier one, evaluated again to the last bit
+      EXPECT_EQ(r.back(), *std::min_element(r.begin(), r.end() - 1)) << "step " << step.step;
+      EXPECT_GT(r[r.size() - 2], r.back());
+    }
+  if (dealii::Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0)
+    {
+      EXPECT_NE(log.find("back to iterate 1, accepted within Newton/stagnation tolerance"), std::string::npos) << log;
+    }
+}
+
 
 TEST(Newton, UnrelaxedMaterialPointsAreAcceptedOrIteratedAndCutBack)
 {
@@ -638,40 +681,4 @@ int main(int argc, char **argv)
       delete listeners.Release(listeners.default_result_printer());
     }
   return RUN_ALL_TESTS();
-}
-
-TEST(Newton, AStagnatedStepGoesBackToItsBestIterateWithinTheStagnationTolerance)
-{
-  // The rough patch with a noise of 1e-6: the predictors leave relative residuals of 1.6e-4 and 1.3e-4
-  // (2 ranks: 1.8e-4, 7.7e-5), the first corrections stagnate at 6.0e-4 and 2.6e-4 (5.3e-4, 2.5e-4),
-  // and step 1 never gets below 4e-4 again in 30 iterations. With a stagnation tolerance of 2e-4 each
-  // step goes back to its predictor's iterate at the first stagnated correction; without that step 1
-  // would end at the iteration limit.
-  auto p                          = quiet_patch(0.5, 30);
-  p.time.maximum_cutbacks         = 0;
-  p.newton.residual_tolerance     = 1e-9;
-  p.newton.displacement_tolerance = 1;
-  p.newton.line_search_steps      = 3;
-  p.newton.stagnation_tolerance   = 2e-4;
-  p.output.print_newton           = true;
-  RoughElastic rough(1e-6, 1e-12);
-  ::testing::internal::CaptureStdout();
-  const auto        summary = macro::run_quasistatic<2>(p, rough, MPI_COMM_WORLD);
-  const std::string log     = ::testing::internal::GetCapturedStdout();
-  ASSERT_TRUE(summary.completed) << summary.message << log;
-  ASSERT_EQ(summary.steps.size(), 2u);
-  for (const auto &step : summary.steps)
-    {
-      EXPECT_TRUE(step.stagnated);
-      EXPECT_LT(step.iterations, 10u);
-      const auto &r = step.residuals;
-      ASSERT_GE(r.size(), 3u) << log;
-      // the accepted residual is the best earlier one, evaluated again to the last bit
-      EXPECT_EQ(r.back(), *std::min_element(r.begin(), r.end() - 1)) << "step " << step.step;
-      EXPECT_GT(r[r.size() - 2], r.back());
-    }
-  if (dealii::Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0)
-    {
-      EXPECT_NE(log.find("back to iterate 1, accepted within Newton/stagnation tolerance"), std::string::npos) << log;
-    }
 }
