@@ -181,7 +181,7 @@ namespace fe2dem::macro
       Assembly assemble(const LA &u_owned, const AffineConstraints<double> &constraints, bool with_matrix, double time,
                         double load_increment_from = -1);
       void     solve_linear(LA &du);
-      /// The strain operators B[q][i] = sym grad N_i(x_q) of a cell. With `volumetric strain = cell
+      /// The strain operators B[i][q] = sym grad N_i(x_q) of a cell. With `volumetric strain = cell
       /// mean` their volumetric part is the cell's mean one (B-bar: Hughes 1980, IJNME 15:1413; Hughes,
       /// The Finite Element Method, 2000, Sec. 4.5.2): B_i + (mean div N_i - div N_i(x_q)) / dim 1.
       void     strain_operators(const FEValues<dim> &fe_values, std::vector<std::vector<SymmetricTensor<2, dim>>> &B) const;
@@ -477,32 +477,35 @@ namespace fe2dem::macro
       constraints_step.close();
     }
 
+    /// Replaces the volumetric part of one tensor per quadrature point by its cell average (B-bar).
+    template <int dim>
+    void to_cell_mean_dilatation(const FEValues<dim> &fe_values, std::vector<SymmetricTensor<2, dim>> &by_q)
+    {
+      double cell_volume = 0, mean = 0;
+      for (unsigned int q = 0; q < by_q.size(); ++q)
+        {
+          cell_volume += fe_values.JxW(q);
+          mean += trace(by_q[q]) * fe_values.JxW(q);
+        }
+      mean /= cell_volume;
+      for (auto &t : by_q)
+        t += ((mean - trace(t)) / dim) * unit_symmetric_tensor<dim>();
+    }
+
     template <int dim>
     void QuasistaticSolver<dim>::strain_operators(const FEValues<dim>                                &fe_values,
                                                   std::vector<std::vector<SymmetricTensor<2, dim>>> &B) const
     {
       const FEValuesExtractors::Vector displacement(0);
       const unsigned int               n_q = fe_values.n_quadrature_points, n_dofs = fe_values.dofs_per_cell;
-      B.resize(n_q);
-      for (unsigned int q = 0; q < n_q; ++q)
-        {
-          B[q].resize(n_dofs);
-          for (unsigned int i = 0; i < n_dofs; ++i)
-            B[q][i] = fe_values[displacement].symmetric_gradient(i, q);
-        }
-      if (!prm.discretization.mean_dilatation)
-        return;
-      double cell_volume = 0;
-      for (unsigned int q = 0; q < n_q; ++q)
-        cell_volume += fe_values.JxW(q);
+      B.resize(n_dofs);
       for (unsigned int i = 0; i < n_dofs; ++i)
         {
-          double mean_div = 0;
+          B[i].resize(n_q);
           for (unsigned int q = 0; q < n_q; ++q)
-            mean_div += trace(B[q][i]) * fe_values.JxW(q);
-          mean_div /= cell_volume;
-          for (unsigned int q = 0; q < n_q; ++q)
-            B[q][i] += ((mean_div - trace(B[q][i])) / dim) * unit_symmetric_tensor<dim>();
+            B[i][q] = fe_values[displacement].symmetric_gradient(i, q);
+          if (prm.discretization.mean_dilatation)
+            to_cell_mean_dilatation(fe_values, B[i]);
         }
     }
 
@@ -512,17 +515,8 @@ namespace fe2dem::macro
     {
       const FEValuesExtractors::Vector displacement(0);
       fe_values[displacement].get_function_symmetric_gradients(ghosted, strains);
-      if (!prm.discretization.mean_dilatation)
-        return;
-      double cell_volume = 0, mean_dilatation = 0;
-      for (unsigned int q = 0; q < strains.size(); ++q)
-        {
-          cell_volume += fe_values.JxW(q);
-          mean_dilatation += trace(strains[q]) * fe_values.JxW(q);
-        }
-      mean_dilatation /= cell_volume;
-      for (auto &e : strains)
-        e += ((mean_dilatation - trace(e)) / dim) * unit_symmetric_tensor<dim>();
+      if (prm.discretization.mean_dilatation)
+        to_cell_mean_dilatation(fe_values, strains);
     }
 
     template <int dim>
@@ -627,18 +621,17 @@ namespace fe2dem::macro
                 const double                  jxw   = fe_values.JxW(q);
                 point_weights[k]                    = jxw;
                 const SymmetricTensor<2, dim> sigma = to_symmetric<dim>(responses[k].stress);
-                const auto                   &grad  = B[q];
                 // Internal force f_i = int B_i : sigma, tangent K_ij = int B_i : C : B_j (step-18).
                 for (unsigned int i = 0; i < dofs_per_cell; ++i)
-                  cell_internal(i) += (grad[i] * sigma) * jxw;
+                  cell_internal(i) += (B[i][q] * sigma) * jxw;
                 if (with_matrix)
                   {
                     const SymmetricTensor<4, dim> C = to_symmetric<dim>(responses[k].tangent);
                     for (unsigned int j = 0; j < dofs_per_cell; ++j)
-                      c_grad[j] = C * grad[j];
+                      c_grad[j] = C * B[j][q];
                     for (unsigned int i = 0; i < dofs_per_cell; ++i)
                       for (unsigned int j = 0; j < dofs_per_cell; ++j)
-                        cell_matrix(i, j) += (grad[i] * c_grad[j]) * jxw;
+                        cell_matrix(i, j) += (B[i][q] * c_grad[j]) * jxw;
                   }
                 for (unsigned int ij = 0; ij < dim * dim; ++ij)
                   {
