@@ -8,6 +8,9 @@
 #include <fe2dem/micro/packing.h>
 #include <fe2dem/micro/packing_file.h>
 #include <fe2dem/micro/rve.h>
+#include <fe2dem/coupling/dem_rve_material.h>
+#include <fe2dem/coupling/point_pool.h>
+#include <fe2dem/macro/checkpoint.h>
 
 #include <deal.II/base/parameter_handler.h>
 #include <deal.II/base/utilities.h>
@@ -33,6 +36,8 @@ namespace
     RadiusDistribution radii;
     unsigned    seed = 1;
     std::string packing_file, law = "linear";
+    std::string checkpoint; ///< start from this FE2 material point's committed state instead
+    fe2dem::coupling::MaterialPointId material_point;
     double      target_pressure = 1e5, compaction_friction = 0.0, compaction_damping = 0.2, loading_damping = 0.1;
     std::string program = "triaxial";
     double      confining = 1e5, rate = 1.0, target_strain = 0.1;
@@ -61,6 +66,13 @@ namespace
       prm.declare_entry("seed", "1", Patterns::Integer(0), "Random seed of the gas (reproducible)");
       prm.declare_entry("file", "", Patterns::Anything(),
                         "Start from this packing file instead of a gas (format: micro/include/fe2dem/micro/packing_file.h)");
+      prm.declare_entry("checkpoint", "", Patterns::Anything(),
+                        "Start from the committed RVE of one material point of an fe2dem checkpoint (HDF5) instead: "
+                        "its particles, contact histories, cell and reference cell, contact law and integration "
+                        "parameters (Contact law, Integration and Preparation are not used); strains stay relative "
+                        "to its prepared cell, as in the FE2 run");
+      prm.declare_entry("material point", "0, 0", Patterns::List(Patterns::Integer(0), 2, 2),
+                        "checkpoint: the point as fe2dem names it in its messages: cell, q");
       prm.leave_subsection();
       prm.enter_subsection("Contact law");
       prm.declare_entry("law", "linear", Patterns::Selection(contact_law_names()), "Contact law");
@@ -130,6 +142,11 @@ namespace
       gas_fraction = prm.get_double("gas packing fraction");
       seed         = prm.get_integer("seed");
       packing_file = prm.get("file");
+      checkpoint   = prm.get("checkpoint");
+      {
+        const auto ids = dealii::Utilities::split_string_list(prm.get("material point"));
+        material_point = {std::stoull(ids[0]), static_cast<std::uint32_t>(std::stoul(ids[1]))};
+      }
       prm.leave_subsection();
       prm.enter_subsection("Contact law");
       law = prm.get("law");
@@ -195,6 +212,79 @@ namespace
     return b;
   }
 
+  /// Isotropic compaction of the gas to the preparation pressure, then the loading friction and damping;
+  /// the compacted state is the reference of the strains.
+  template <int dim, class Law, class Elapsed>
+  void prepare(const RunParameters &rp, DemSystem<dim, Law> &rve, typename Law::Parameters law, double loading_friction,
+               const Elapsed &elapsed)
+  {
+    std::printf("preparation: %zu particles, isotropic compaction to %.4g Pa ...\n", rve.n_particles(), rp.target_pressure);
+    CompactionParameters cp;
+    cp.target_pressure = rp.target_pressure;
+    const CompactionReport rep = compress_isotropic(rve, cp);
+    rve.zero_velocities();
+    const double e = 1.0 / rep.packing_fraction - 1.0;
+    std::printf("  %lu steps (%s), %.1f s: p = %.4g Pa, packing fraction %.4f, void ratio %.4f, Z %.3f, Z_m %.3f, "
+                "unbalanced %.2e, kinetic/elastic %.2e\n",
+                rep.steps, rep.converged ? "converged" : "step cap reached", elapsed(), rep.pressure,
+                rep.packing_fraction, e, rep.coordination, rve.diagnostics().mechanical_coordination, rep.unbalanced,
+                rep.kinetic_ratio);
+    write_packing(rp.output + "/prepared_packing.txt", Packing<dim>{PeriodicCell<dim>(rve.cell().matrix()),
+                                                                   rve.particles().x, rve.particles().radius});
+    law.friction = loading_friction;
+    rve.set_law_parameters(law);
+    rve.set_local_damping(rp.loading_damping);
+    rve.cell().reset_reference(rve.cell().matrix());
+    rve.reset_energy_balance();
+  }
+
+  /// The committed RVE of one FE2 material point, with everything it carries (contact histories, its
+  /// reference cell, law and integration parameters, energy bookkeeping): continuing it here is what the
+  /// FE2 run would compute for the same strains.
+  template <int dim, class Law>
+  void start_from_checkpoint(const RunParameters &rp, DemSystem<dim, Law> &rve)
+  {
+    const auto point = fe2dem::macro::read_point_state(rp.checkpoint, rp.material_point);
+    const std::string where = "material point (cell " + std::to_string(rp.material_point.cell) + ", q " +
+                              std::to_string(rp.material_point.q) + ") of " + rp.checkpoint;
+    if (point.dimension != dim)
+      throw InputError("parameter 'dimension' = " + std::to_string(dim) + ": the checkpoint " + rp.checkpoint +
+                       " is of a " + std::to_string(point.dimension) + "D run");
+    const std::string material = "dem rve (" + rp.law + ")";
+    if (point.material != material)
+      throw InputError("parameter 'law' = " + rp.law + ": the checkpoint " + rp.checkpoint + " holds the material '" +
+                       point.material + "', not '" + material + "'");
+    using Pool = fe2dem::coupling::PointPool<dim, fe2dem::coupling::DemPoint<dim, Law>>;
+    fe2dem::coupling::Tensor2<dim> committed_stress;
+    fe2dem::coupling::load_point_bytes(Pool::point_bytes(point.bytes, &committed_stress), rve);
+    rve.compute_forces();
+    const auto d = rve.diagnostics();
+    double difference = 0, scale = 0; // the pool stores the symmetric part of the committed stress
+    for (int a = 0; a < dim; ++a)
+      for (int b = 0; b < dim; ++b)
+        {
+          difference = std::max(difference, std::abs(0.5 * (d.stress(a, b) + d.stress(b, a)) - committed_stress[a * dim + b]));
+          scale      = std::max(scale, std::abs(committed_stress[a * dim + b]));
+        }
+    if (!(difference <= 1e-9 * scale))
+      throw InputError("the RVE state of " + where +
+                       " does not give the stress it was committed with (corrupt, or from another build?)");
+    const Mat<dim> eps = rve.cell().small_strain();
+    std::string strain;
+    for (int a = 0; a < dim; ++a)
+      for (int b = a; b < dim; ++b)
+        {
+          char buf[64];
+          std::snprintf(buf, sizeof buf, " eps_%c%c %.6g", "xyz"[a], "xyz"[b], eps(a, b));
+          strain += buf;
+        }
+    std::printf("start: the committed RVE of %s (step %u, t = %.6g): %zu particles, p = %.4g Pa, packing fraction "
+                "%.4f, Z %.3f, Z_m %.3f, strain%s; its contact law and integration parameters (Contact law, "
+                "Integration and Preparation are not used)\n",
+                where.c_str(), point.step, point.time, rve.n_particles(), d.pressure, d.packing_fraction,
+                d.coordination, d.mechanical_coordination, strain.c_str());
+  }
+
   template <int dim, class Law>
   void run(const RunParameters &rp, ParameterHandler &prm)
   {
@@ -212,31 +302,16 @@ namespace
     }
 
     Packing<dim> packing =
-      rp.packing_file.empty()
-        ? lattice_gas<dim>(draw_radii(rp.n_particles, rp.radii, rp.seed), rp.gas_fraction, rp.seed + 1, ip.thickness)
-        : read_packing<dim>(rp.packing_file);
+      !rp.packing_file.empty() ? read_packing<dim>(rp.packing_file)
+      : rp.checkpoint.empty()  ? lattice_gas<dim>(draw_radii(rp.n_particles, rp.radii, rp.seed), rp.gas_fraction, rp.seed + 1, ip.thickness)
+                               : lattice_gas<dim>(std::vector<double>(2, rp.r_max), rp.gas_fraction, 1, ip.thickness); // overwritten
     law.friction = rp.compaction_friction;
     ip.local_damping = rp.compaction_damping;
     DemSystem<dim, Law> rve(packing.cell, packing.x, packing.radius, law, ip);
-    std::printf("preparation: %zu particles, isotropic compaction to %.4g Pa ...\n", rve.n_particles(), rp.target_pressure);
-    CompactionParameters cp;
-    cp.target_pressure = rp.target_pressure;
-    const CompactionReport rep = compress_isotropic(rve, cp);
-    rve.zero_velocities();
-    const double e = 1.0 / rep.packing_fraction - 1.0;
-    std::printf("  %lu steps (%s), %.1f s: p = %.4g Pa, packing fraction %.4f, void ratio %.4f, Z %.3f, Z_m %.3f, "
-                "unbalanced %.2e, kinetic/elastic %.2e\n",
-                rep.steps, rep.converged ? "converged" : "step cap reached", elapsed(), rep.pressure,
-                rep.packing_fraction, e, rep.coordination, rve.diagnostics().mechanical_coordination, rep.unbalanced,
-                rep.kinetic_ratio);
-    write_packing(rp.output + "/prepared_packing.txt", Packing<dim>{PeriodicCell<dim>(rve.cell().matrix()),
-                                                                   rve.particles().x, rve.particles().radius});
-
-    law.friction = loading_friction;
-    rve.set_law_parameters(law);
-    rve.set_local_damping(rp.loading_damping);
-    rve.cell().reset_reference(rve.cell().matrix());
-    rve.reset_energy_balance();
+    if (!rp.checkpoint.empty())
+      start_from_checkpoint(rp, rve);
+    else
+      prepare(rp, rve, law, loading_friction, elapsed);
 
     std::ostringstream csv;
     csv << "# fe2dem-rve " << rp.program << ", " << dim << "D; stress tension positive (Pa), strain = sym(F) - I;\n"
@@ -331,6 +406,7 @@ namespace
           }
         const unsigned n_increments = targets.size();
         Rve<dim, Law>  driver(rve, rp.rve_parameters);
+        driver.restore_committed(rve); // its reference cell: total strains, as the FE2 run drives it
         rve.compute_forces();
         row(0);
         if (rp.particle_files_every)
@@ -402,8 +478,8 @@ namespace
           }
       }
     write_file_atomically(rp.output + "/rve.csv", csv.str());
-    std::printf("done in %s: %s/rve.csv, %s/parameters.prm, %s/prepared_packing.txt\n", format_time(elapsed()).c_str(),
-                rp.output.c_str(), rp.output.c_str(), rp.output.c_str());
+    std::printf("done in %s: %s/rve.csv, %s/parameters.prm%s\n", format_time(elapsed()).c_str(), rp.output.c_str(),
+                rp.output.c_str(), rp.checkpoint.empty() ? (", " + rp.output + "/prepared_packing.txt").c_str() : "");
   }
 } // namespace
 

@@ -118,11 +118,8 @@ namespace fe2dem::coupling
   template <int dim, class Law>
   void DemPoint<dim, Law>::load(const std::vector<char> &bytes)
   {
-    if (bytes.size() < sizeof committed_steps_)
-      throw std::runtime_error("DEM point state too short");
-    std::memcpy(&committed_steps_, bytes.data() + bytes.size() - sizeof committed_steps_, sizeof committed_steps_);
     DemSystem<dim, Law> state = rve_.committed();
-    load_state_bytes(state, std::vector<char>(bytes.begin(), bytes.end() - sizeof committed_steps_));
+    committed_steps_          = load_point_bytes(bytes, state);
     rve_.restore_committed(state);
     trial_steps_ = committed_steps_;
   }
@@ -240,7 +237,20 @@ namespace fe2dem::coupling
     throw InputError("Material/DEM RVE/contact law: unknown law '" + p.law + "'");
   }
 
-#define FE2DEM_INSTANTIATE(dim, Law) template class DemPoint<dim, Law>;
+  template <int dim, class Law>
+  double load_point_bytes(const std::vector<char> &bytes, DemSystem<dim, Law> &system)
+  {
+    double steps = 0; // DemPoint::save: the state, then the steps of the committed answer
+    if (bytes.size() < sizeof steps)
+      throw std::runtime_error("DEM point state too short");
+    std::memcpy(&steps, bytes.data() + bytes.size() - sizeof steps, sizeof steps);
+    load_state_bytes(system, std::vector<char>(bytes.begin(), bytes.end() - sizeof steps));
+    return steps;
+  }
+
+#define FE2DEM_INSTANTIATE(dim, Law) \
+  template class DemPoint<dim, Law>; \
+  template double load_point_bytes<dim, Law>(const std::vector<char> &, DemSystem<dim, Law> &);
   FE2DEM_FOR_EACH_SYSTEM(FE2DEM_INSTANTIATE)
 #undef FE2DEM_INSTANTIATE
   template std::unique_ptr<MaterialEvaluator<2>> make_dem_rve_material<2>(const DemRveParameters &, MPI_Comm);

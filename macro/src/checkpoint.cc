@@ -38,7 +38,8 @@ namespace fe2dem::macro
     }
 
     /// One HDF5 file opened by every rank of comm through MPI-IO. Dataset creation is collective;
-    /// each rank writes its own range of a dataset (independent transfers).
+    /// each rank writes its own range of a dataset (independent transfers). MPI_COMM_NULL: opened by
+    /// this process alone, without MPI (reading only).
     class ParallelFile
     {
     public:
@@ -46,7 +47,8 @@ namespace fe2dem::macro
       {
         H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); // errors become messages, not stderr dumps
         const hid_t access = H5Pcreate(H5P_FILE_ACCESS);
-        H5Pset_fapl_mpio(access, comm, MPI_INFO_NULL);
+        if (comm != MPI_COMM_NULL)
+          H5Pset_fapl_mpio(access, comm, MPI_INFO_NULL);
         id_ = write ? H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, access)
                     : H5Fopen(path.c_str(), H5F_ACC_RDONLY, access);
         H5Pclose(access);
@@ -222,6 +224,44 @@ namespace fe2dem::macro
       MPI_Allreduce(&count, &total, 1, MPI_UINT64_T, MPI_SUM, comm);
       return {offset, total};
     }
+    void check_format_version(const ParallelFile &file)
+    {
+      const auto version = file.read_scalar<std::int32_t>("/format_version");
+      if (version != checkpoint_format_version)
+        file.fail("written in checkpoint format " + std::to_string(version) + ", this build reads format " +
+                  std::to_string(checkpoint_format_version));
+    }
+
+    /// Where each material point's state lies in /material/state.
+    class PointIndex
+    {
+    public:
+      explicit PointIndex(const ParallelFile &file) : file_(file)
+      {
+        const auto cells = file.read_all<std::uint64_t>("/material/cell");
+        const auto qs    = file.read_all<std::uint32_t>("/material/q");
+        offsets_         = file.read_all<std::uint64_t>("/material/offset");
+        sizes_           = file.read_all<std::uint64_t>("/material/size");
+        if (qs.size() != cells.size() || offsets_.size() != cells.size() || sizes_.size() != cells.size())
+          file.fail("the material-point index is inconsistent (corrupt?)");
+        for (std::size_t k = 0; k < cells.size(); ++k)
+          of_[MaterialPointId{cells[k], qs[k]}] = k;
+      }
+      std::size_t size() const { return offsets_.size(); }
+      bool        has(const MaterialPointId &id) const { return of_.count(id) > 0; }
+      std::vector<char> state_of(const MaterialPointId &id) const
+      {
+        const std::size_t k = of_.at(id);
+        std::vector<char> state(sizes_[k]);
+        file_.read("/material/state", offsets_[k], state.data(), state.size());
+        return state;
+      }
+
+    private:
+      const ParallelFile                    &file_;
+      std::vector<std::uint64_t>             offsets_, sizes_;
+      std::map<MaterialPointId, std::size_t> of_;
+    };
   } // namespace
 
   template <int dim>
@@ -309,10 +349,7 @@ namespace fe2dem::macro
     if (!all_readable)
       throw InputError("--restart: cannot open the checkpoint file '" + path + "'");
     ParallelFile file(comm, path, false);
-    const auto   version = file.read_scalar<std::int32_t>("/format_version");
-    if (version != checkpoint_format_version)
-      file.fail("written in checkpoint format " + std::to_string(version) + ", this build reads format " +
-                std::to_string(checkpoint_format_version));
+    check_format_version(file);
     CheckpointData d;
     d.dimension = file.read_scalar<std::int32_t>("/dimension");
     if (d.dimension != dim)
@@ -354,34 +391,23 @@ namespace fe2dem::macro
         d.cell_coordinates.size() != d.cell_keys.size() * d.coordinates_per_cell)
       file.fail("the cell data do not match the number of cells (corrupt?)");
 
-    const auto cells   = file.read_all<std::uint64_t>("/material/cell");
-    const auto qs      = file.read_all<std::uint32_t>("/material/q");
-    const auto offsets = file.read_all<std::uint64_t>("/material/offset");
-    const auto sizes   = file.read_all<std::uint64_t>("/material/size");
-    if (qs.size() != cells.size() || offsets.size() != cells.size() || sizes.size() != cells.size())
-      file.fail("the material-point index is inconsistent (corrupt?)");
-    std::map<MaterialPointId, std::size_t> index;
-    for (std::size_t k = 0; k < cells.size(); ++k)
-      index[MaterialPointId{cells[k], qs[k]}] = k;
+    const PointIndex index(file);
     const auto          held     = material.held_points();
     const std::uint64_t n_held   = held.size();
     std::uint64_t       all_held = 0;
     MPI_Allreduce(&n_held, &all_held, 1, MPI_UINT64_T, MPI_SUM, comm);
-    if (all_held != cells.size())
-      file.fail("it holds the states of " + std::to_string(cells.size()) + " material points, this run has " +
+    if (all_held != index.size())
+      file.fail("it holds the states of " + std::to_string(index.size()) + " material points, this run has " +
                 std::to_string(all_held) + " (another mesh, quadrature or material?)");
     std::string missing;
     for (const auto &id : held)
       {
-        const auto it = index.find(id);
-        if (it == index.end())
+        if (!index.has(id))
           {
             missing = "cell key " + std::to_string(id.cell) + ", q " + std::to_string(id.q);
             break;
           }
-        std::vector<char> state(sizes[it->second]);
-        file.read("/material/state", offsets[it->second], state.data(), state.size());
-        material.load_point(id, state);
+        material.load_point(id, index.state_of(id));
       }
     // Collective verdict, so that no rank waits for another that gave up.
     int ok = missing.empty(), all_ok = 0;
@@ -398,4 +424,24 @@ namespace fe2dem::macro
                                     const coupling::MaterialEvaluator<3> &);
   template CheckpointData read_checkpoint<2>(MPI_Comm, const std::string &, coupling::MaterialEvaluator<2> &);
   template CheckpointData read_checkpoint<3>(MPI_Comm, const std::string &, coupling::MaterialEvaluator<3> &);
+
+  PointState read_point_state(const std::string &path, const MaterialPointId &id)
+  {
+    if (!std::ifstream(path))
+      throw InputError("cannot open the checkpoint file '" + path + "'");
+    ParallelFile file(MPI_COMM_NULL, path, false);
+    check_format_version(file);
+    PointState p;
+    p.dimension            = file.read_scalar<std::int32_t>("/dimension");
+    p.step                 = static_cast<unsigned int>(file.read_scalar<std::uint64_t>("/step"));
+    p.time                 = file.read_scalar<double>("/time");
+    const auto material    = file.read_all<char>("/text/material");
+    p.material             = std::string(material.begin(), material.end());
+    const PointIndex index(file);
+    if (!index.has(id))
+      file.fail("no material point (cell " + std::to_string(id.cell) + ", q " + std::to_string(id.q) +
+                ") among its " + std::to_string(index.size()) + " (cell: the key fe2dem prints in its messages)");
+    p.bytes = index.state_of(id);
+    return p;
+  }
 } // namespace fe2dem::macro

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # FE2 end to end (issue "FE2 coupling"): a one-element and a 2 x 2 mesh under a homogeneous strain
 # path (u = t E x on every side) reproduce fe2dem-rve on the same path, at 1 and 2 ranks; an RVE that
-# loses its contacts cuts the macro step back, is reported, and ends the run cleanly.
+# loses its contacts cuts the macro step back, is reported, and ends the run cleanly; fe2dem-rve
+# started from a checkpoint's material point continues the path as the FE2 run does.
 # usage: fe2dem_fe2.sh FE2DEM FE2DEM_RVE MPIEXEC
 set -u
 here=$(cd "$(dirname "$0")" && pwd)
@@ -68,6 +69,35 @@ assert worst < 1e-6, worst
 print(sys.argv[3], "relative stress difference to fe2dem-rve:", worst)
 PY
 done
+
+# fe2dem-rve started from a material point of an FE2 checkpoint (after step 2 of the one-element run)
+# continues as the FE2 run and the uninterrupted fe2dem-rve run do: the same strain (total, from the
+# prepared cell), the same stresses on the rest of the path.
+write_fe2 cp "1, 1" "$homogeneous" "" "  set checkpoint every = 1"
+sed -i 's/  set end time = 1/  set end time = 0.5/' cp.prm
+"$fe2dem" cp.prm > cp.log 2>&1 || fail "fe2dem with checkpoints: $(tail -5 cp.log)"
+tail -n 2 path.csv > rest.csv
+sed -e "s|set strain path file = $work/path.csv|set strain path file = $work/rest.csv|" -e "s|set folder = $work/rve|set folder = $work/replay|" \
+    -e "s|  set seed = 1|  set seed = 1\n  set checkpoint = $work/cp/checkpoint-00002.h5\n  set material point = 0, 3|" rve.prm > replay.prm
+"$rve" replay.prm > replay.log 2>&1 || fail "fe2dem-rve from a checkpoint: $(tail -3 replay.log)"
+grep -q "committed RVE of material point (cell 0, q 3)" replay.log || fail "the start is not reported: $(head -3 replay.log)"
+python3 - "$work/rve/rve.csv" "$work/replay/rve.csv" <<'PY' || fail "fe2dem-rve from a checkpoint differs from the uninterrupted path"
+import csv, sys
+rows = lambda f: [r for r in csv.DictReader(l for l in open(f) if not l.startswith("#"))]
+whole, replay = rows(sys.argv[1]), rows(sys.argv[2])
+assert len(replay) == 3, len(replay)
+worst = 0.0
+for a, b in zip(whole[2:], replay):
+    scale = max(abs(float(a["sigma_xx"])), abs(float(a["sigma_yy"])))
+    for c in ("xx", "xy", "yy"):
+        assert abs(float(a["eps_" + c]) - float(b["eps_" + c])) < 1e-12, (c, a["eps_" + c], b["eps_" + c])
+        worst = max(worst, abs(float(a["sigma_" + c]) - float(b["sigma_" + c])) / scale)
+assert worst < 1e-6, worst
+print("fe2dem-rve from a checkpoint: relative stress difference to the uninterrupted path", worst)
+PY
+sed -i 's/  set material point = 0, 3/  set material point = 7, 0/' replay.prm
+"$rve" replay.prm > replay-bad.log 2>&1 && fail "a material point the checkpoint lacks was accepted"
+grep -q "no material point (cell 7, q 0)" replay-bad.log || fail "unclear message for a missing point: $(cat replay-bad.log)"
 
 # One packing per point (own seeds): prepared wherever the point lives, so 1 and 2 ranks give the
 # same history, and the four RVEs differ from the shared packing of the runs above.

@@ -25,6 +25,14 @@ out=$("$exe" "$work/negative.prm" 2>&1); rc=$?
 [ $rc -eq 1 ] || fail "negative stiffness: exit code $rc"
 echo "$out" | grep -q "normal stiffness" || fail "negative stiffness not named: $out"
 
+printf 'not HDF5\n' > "$work/not.h5"
+for f in "$work/missing.h5" "$work/not.h5"; do
+  sed "s|^subsection Packing|subsection Packing\n  set checkpoint = $f|" "$prm_dir/biaxial_2d.prm" > "$work/checkpoint.prm"
+  out=$("$exe" "$work/checkpoint.prm" 2>&1); rc=$?
+  [ $rc -eq 1 ] || fail "bad checkpoint $f: exit code $rc"
+  echo "$out" | grep -q "$f" || fail "bad checkpoint not named: $out"
+done
+
 sed 's/set strain rate        = 1/set strain rate        = 0/' "$prm_dir/biaxial_2d.prm" > "$work/rate.prm"
 out=$("$exe" "$work/rate.prm" 2>&1); rc=$?
 [ $rc -eq 1 ] || fail "zero strain rate: exit code $rc"

@@ -77,6 +77,11 @@ namespace fe2dem::coupling
     double               trial_steps_ = 0, committed_steps_ = 0;
   };
 
+  /// Loads the DEM state of the bytes DemPoint::save wrote (one point of a checkpoint) into `system`,
+  /// a system of the same dimension and contact law; returns the DEM steps of its last committed answer.
+  template <int dim, class Law>
+  double load_point_bytes(const std::vector<char> &bytes, micro::DemSystem<dim, Law> &system);
+
   /// Prepares the packings of the prm (all ranks prepare the same ones, deterministically) and
   /// returns the pool. Throws micro::InputError for bad input.
   template <int dim>

@@ -468,6 +468,20 @@ namespace fe2dem::coupling
       e.cpu_seconds = 0;
     }
 
+    /// The point's own bytes (Point::save) in a state save_point returned, and the committed stress.
+    static std::vector<char> point_bytes(const std::vector<char> &saved, Tensor2<dim> *committed_stress = nullptr)
+    {
+      MoveHeader h;
+      if (saved.size() < sizeof h)
+        throw std::runtime_error("a saved material point state ends early (corrupt?)");
+      std::memcpy(&h, saved.data(), sizeof h);
+      if (sizeof h + h.size != saved.size())
+        throw std::runtime_error("a saved material point state has the wrong size (corrupt, or from another build?)");
+      if (committed_stress)
+        *committed_stress = h.stress;
+      return std::vector<char>(saved.begin() + sizeof h, saved.end());
+    }
+
     std::size_t  n_owned() const { return owned_.size(); }
     int          owner(const MaterialPointId &id) const { return owner_of(id); }
     std::size_t  n_points() const { return all_ids_.size(); }

@@ -47,4 +47,16 @@ namespace fe2dem::macro
   /// (missing, not a checkpoint, another format version, dimension, material or set of points).
   template <int dim>
   CheckpointData read_checkpoint(MPI_Comm comm, const std::string &path, coupling::MaterialEvaluator<dim> &material);
+
+  /// One material point's committed state as the material saved it, read by one process without MPI
+  /// (fe2dem-rve starts from it). Throws micro::InputError naming the file and the cause.
+  struct PointState
+  {
+    int               dimension = 0;
+    unsigned int      step      = 0; ///< the load step the checkpoint was written after
+    double            time      = 0;
+    std::string       material; ///< MaterialEvaluator::name() of the run that wrote it
+    std::vector<char> bytes;
+  };
+  PointState read_point_state(const std::string &path, const coupling::MaterialPointId &id);
 } // namespace fe2dem::macro
