@@ -279,10 +279,10 @@ namespace
           strain += buf;
         }
     std::printf("start: the committed RVE of %s (step %u, t = %.6g): %zu particles, p = %.4g Pa, packing fraction "
-                "%.4f, Z %.3f, Z_m %.3f, strain%s; its contact law and integration parameters (Contact law, "
+                "%.4f, Z %.3f, Z_m %.3f, %zu particles in the network, strain%s; its contact law and integration parameters (Contact law, "
                 "Integration and Preparation are not used)\n",
                 where.c_str(), point.step, point.time, rve.n_particles(), d.pressure, d.packing_fraction,
-                d.coordination, d.mechanical_coordination, strain.c_str());
+                d.coordination, d.mechanical_coordination, d.n_network, strain.c_str());
   }
 
   template <int dim, class Law>

@@ -970,6 +970,8 @@ namespace fe2dem::micro
       }
     const double denominator = static_cast<double>(p_.size() - n0 - n1);
     d.mechanical_coordination = denominator > 0 ? (2.0 * d.n_contacts - n1) / denominator : 0.0;
+    d.n_particles             = p_.size();
+    d.n_network               = p_.size() - n0 - n1;
     const double volume       = rve_volume();
     d.packing_fraction        = solid / volume;
     d.unbalanced_force_ratio =

@@ -92,6 +92,37 @@ TEST(Rve, AGasWithIsolatedPairsHasComeApart)
   EXPECT_TRUE(came_apart<3>(loose));
 }
 
+TEST(Rve, AGasWithOneSmallRigidClusterHasComeApart)
+{
+  // 7 disks in a hexagon (the centre touches 6, each outer one 3: Z_m = 24 / 7 > 3) among 393 free
+  // ones, as a band point of biaxial_2d was committed (8 contacts, Z_m 3.0, p 4e-4 Pa)
+  const double          r = 1e-3, L = 0.08, touching = 2.0 * r * (1.0 - 1e-3), spacing = L / 24;
+  std::vector<Vec<2>>   x;
+  std::vector<double>   radius;
+  const Vec<2>          centre(0.5 * L, 0.5 * L);
+  x.push_back(centre);
+  for (int k = 0; k < 6; ++k)
+    x.push_back(centre + touching * Vec<2>(std::cos(k * M_PI / 3), std::sin(k * M_PI / 3)));
+  for (int i = 0; x.size() < 400 && i < 24 * 24; ++i) // 3.3 mm apart: no contacts
+    {
+      const Vec<2> free(spacing * (0.5 + i % 24), spacing * (0.5 + i / 24));
+      if ((free - centre).norm() > 8 * r)
+        x.push_back(free);
+    }
+  ASSERT_EQ(x.size(), 400u);
+  radius.assign(x.size(), r);
+  IntegrationParameters ip;
+  ip.time_step = 1e-6;
+  LinearSpringDashpot::Parameters law;
+  DemSystem<2, LinearSpringDashpot> gas(PeriodicCell<2>(L * Mat<2>::Identity()), x, radius, law, ip);
+  gas.compute_forces();
+  const auto d = gas.diagnostics();
+  EXPECT_EQ(d.n_contacts, 12u);
+  EXPECT_GT(d.mechanical_coordination, 3.0);
+  EXPECT_EQ(d.n_network, 7u);
+  EXPECT_TRUE(came_apart<2>(d));
+}
+
 TEST(Rve, JammedPackingsHaveNotComeApart)
 {
   // dense packings at 100 kPa, above the d + 1 of Maxwell counting

@@ -48,6 +48,8 @@ namespace fe2dem::micro
     std::size_t n_sliding           = 0;
     double      coordination        = 0; ///< Z = 2 Nc / Np
     double      mechanical_coordination = 0; ///< Z_m = (2 Nc - N1) / (Np - N0 - N1)
+    std::size_t n_particles         = 0; ///< Np
+    std::size_t n_network           = 0; ///< Np - N0 - N1: particles with two contacts or more
     double      packing_fraction    = 0;
     double      unbalanced_force_ratio = 0; ///< mean |net force| / mean |contact force|
     double      kinetic_energy      = 0;
