@@ -178,6 +178,8 @@ namespace
       every  = prm.get_integer("every");
       particle_files_every = prm.get_integer("particle files every");
       prm.leave_subsection();
+      if (!packing_file.empty() && !checkpoint.empty())
+        throw InputError("parameters 'file' and 'checkpoint' (subsection Packing) are both set: start from one of them");
       require(r_min > 0, "minimum radius", r_min, "> 0 m");
       require(r_max >= r_min, "maximum radius", r_max, ">= the minimum radius");
       require(target_pressure > 0, "target pressure", target_pressure, "> 0 Pa");

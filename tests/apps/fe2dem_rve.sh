@@ -32,6 +32,10 @@ for f in "$work/missing.h5" "$work/not.h5"; do
   [ $rc -eq 1 ] || fail "bad checkpoint $f: exit code $rc"
   echo "$out" | grep -q "$f" || fail "bad checkpoint not named: $out"
 done
+sed "s|^subsection Packing|subsection Packing\n  set checkpoint = $work/not.h5\n  set file = $work/not.h5|" "$prm_dir/biaxial_2d.prm" > "$work/both.prm"
+out=$("$exe" "$work/both.prm" 2>&1); rc=$?
+[ $rc -eq 1 ] || fail "packing file and checkpoint: exit code $rc"
+echo "$out" | grep -q "'file' and 'checkpoint'" || fail "packing file and checkpoint not named: $out"
 
 sed 's/set strain rate        = 1/set strain rate        = 0/' "$prm_dir/biaxial_2d.prm" > "$work/rate.prm"
 out=$("$exe" "$work/rate.prm" 2>&1); rc=$?
