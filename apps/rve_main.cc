@@ -103,6 +103,9 @@ namespace
                         "by row (commas or blanks, '#' comments, an optional header line); when set, it replaces "
                         "'target strain tensor' and 'increments'");
       prm.declare_entry("steps per increment", "2000", Patterns::Integer(1), "strain path: DEM steps per increment");
+      prm.declare_entry("cell deformation", "I + strain", Patterns::Selection("I + strain|exp(strain)"),
+                        "strain path: the cell is driven to F = I + eps, or to exp(eps) (det F = exp(tr eps)); "
+                        "rve.csv reports sym(F) - I, or log(sym F)");
       prm.declare_entry("unbalanced force tolerance", "0.01", Patterns::Double(0),
                         "strain path: relaxation ends below this unbalanced-force ratio ...");
       prm.declare_entry("kinetic energy ratio tolerance", "1e-4", Patterns::Double(0), "... and kinetic/elastic below this");
@@ -169,6 +172,7 @@ namespace
       increments                                  = prm.get_integer("increments");
       strain_path_file                            = prm.get("strain path file");
       rve_parameters.loading_steps                = prm.get_integer("steps per increment");
+      rve_parameters.exponential_map              = prm.get("cell deformation") == "exp(strain)";
       rve_parameters.unbalanced_tolerance         = prm.get_double("unbalanced force tolerance");
       rve_parameters.kinetic_ratio_tolerance      = prm.get_double("kinetic energy ratio tolerance");
       rve_parameters.max_relaxation_steps         = prm.get_integer("maximum relaxation steps");
@@ -271,7 +275,7 @@ namespace
     if (!(difference <= 1e-9 * scale))
       throw InputError("the RVE state of " + where +
                        " does not give the stress it was committed with (corrupt, or from another build?)");
-    const Mat<dim> eps = rve.cell().small_strain();
+    const Mat<dim> eps = strain_of<dim>(rve.cell().deformation(), rp.rve_parameters.exponential_map);
     std::string strain;
     for (int a = 0; a < dim; ++a)
       for (int b = a; b < dim; ++b)
@@ -332,7 +336,7 @@ namespace
       d_mean += 2.0 * r / rve.n_particles();
     auto row = [&](unsigned long step) {
       const auto     d = rve.diagnostics();
-      const Mat<dim> eps = rve.cell().small_strain();
+      const Mat<dim> eps = strain_of<dim>(rve.cell().deformation(), rp.rve_parameters.exponential_map);
       char           buf[256];
       csv << step << ',' << rve.time();
       for (int a = 0; a < dim; ++a)

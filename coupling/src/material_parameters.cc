@@ -118,6 +118,9 @@ namespace fe2dem::coupling
     prm.leave_subsection();
     micro::IntegrationParameters::declare(prm);
     prm.declare_entry("loading steps", "2000", Integer(1), "DEM steps from the converged to the trial strain");
+    prm.declare_entry("cell deformation", "I + strain", Selection("I + strain|exp(strain)"),
+                      "the RVE cell is driven to F = I + eps, or to exp(eps): det F = exp(tr eps), equal volumetric "
+                      "strains give equal RVE volumes at any strain (the same to first order)");
     prm.declare_entry("loading strain rate", "0", Double(0),
                       "> 0: instead of loading steps, the steps in which the largest strain component of the "
                       "increment changes at this rate [1/s] (the same inertial number for every increment)");
@@ -170,6 +173,7 @@ namespace fe2dem::coupling
     integration.parse(prm);
     rve.loading_steps           = prm.get_integer("loading steps");
     rve.loading_strain_rate     = prm.get_double("loading strain rate");
+    rve.exponential_map         = prm.get("cell deformation") == "exp(strain)";
     rve.unbalanced_tolerance    = prm.get_double("unbalanced force tolerance");
     rve.kinetic_ratio_tolerance = prm.get_double("kinetic energy ratio tolerance");
     rve.max_relaxation_steps    = prm.get_integer("maximum relaxation steps");

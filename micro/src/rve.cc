@@ -1,6 +1,8 @@
 #include <fe2dem/micro/packing.h>
 #include <fe2dem/micro/rve.h>
 
+#include <Eigen/Eigenvalues>
+
 #include <cmath>
 
 namespace fe2dem::micro
@@ -22,6 +24,38 @@ namespace fe2dem::micro
     const double steps = std::ceil(largest_strain_change / (loading_strain_rate * time_step));
     return steps < 1.0 ? 1ul : steps > 1e12 ? 1000000000000ul : static_cast<unsigned long>(steps);
   }
+
+  namespace
+  {
+    /// f applied to the eigenvalues of a symmetric matrix (deterministic: the same input, the same bits)
+    template <int dim, class Function>
+    Mat<dim> spectral(const Mat<dim> &symmetric, Function f)
+    {
+      const Eigen::SelfAdjointEigenSolver<Mat<dim>> eigen(symmetric);
+      Mat<dim>                                      diagonal = Mat<dim>::Zero();
+      for (int i = 0; i < dim; ++i)
+        diagonal(i, i) = f(eigen.eigenvalues()(i));
+      return eigen.eigenvectors() * diagonal * eigen.eigenvectors().transpose();
+    }
+  } // namespace
+
+  template <int dim>
+  Mat<dim> deformation_for(const Mat<dim> &strain, bool exponential_map)
+  {
+    const Mat<dim> e = 0.5 * (strain + strain.transpose());
+    return exponential_map ? spectral<dim>(e, [](double x) { return std::exp(x); }) : Mat<dim>(Mat<dim>::Identity() + e);
+  }
+
+  template <int dim>
+  Mat<dim> strain_of(const Mat<dim> &F, bool exponential_map)
+  {
+    const Mat<dim> s = 0.5 * (F + F.transpose());
+    return exponential_map ? spectral<dim>(s, [](double x) { return std::log(x); }) : Mat<dim>(s - Mat<dim>::Identity());
+  }
+  template Mat<2> deformation_for<2>(const Mat<2> &, bool);
+  template Mat<3> deformation_for<3>(const Mat<3> &, bool);
+  template Mat<2> strain_of<2>(const Mat<2> &, bool);
+  template Mat<3> strain_of<3>(const Mat<3> &, bool);
 
   template <int dim, class Law>
   Rve<dim, Law>::Rve(const DemSystem<dim, Law> &prepared, const RveParameters &parameters)
@@ -45,7 +79,7 @@ namespace fe2dem::micro
       {
         const Mat<dim> H0       = system.cell().reference_matrix();
         const Mat<dim> F_start  = system.cell().deformation();
-        const Mat<dim> F_target = Mat<dim>::Identity() + 0.5 * (strain + strain.transpose());
+        const Mat<dim> F_target = deformation_for<dim>(strain, parameters_.exponential_map);
         const auto     n        = parameters_.steps_for((F_target - F_start).cwiseAbs().maxCoeff(), system.time_step());
         for (unsigned long k = 1; k <= n; ++k)
           {

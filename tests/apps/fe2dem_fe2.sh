@@ -70,6 +70,28 @@ print(sys.argv[3], "relative stress difference to fe2dem-rve:", worst)
 PY
 done
 
+# With the exponential map (F = exp(eps)) on both sides the one-element run and fe2dem-rve agree as well,
+# and their strains (rve.csv: log F) are the macro strains; the stresses differ from F = I + eps at second order.
+sed -e "s|  set local damping = 0.1|  set local damping = 0.1\n  set cell deformation = exp(strain)|" -e "s|set folder = $work/rve|set folder = $work/rve_exp|" rve.prm > rve_exp.prm
+"$rve" rve_exp.prm > rve_exp.log 2>&1 || fail "fe2dem-rve, exp(strain): $(tail -3 rve_exp.log)"
+write_fe2 exp "1, 1" "$homogeneous" "    set cell deformation = exp(strain)"
+"$fe2dem" exp.prm > exp.log 2>&1 || fail "fe2dem, exp(strain): $(tail -5 exp.log)"
+python3 - "$work/rve_exp/rve.csv" "$work/exp/history.csv" "$work/rve/rve.csv" <<'PY' || fail "FE2 and fe2dem-rve differ with the exponential map"
+import csv, sys
+rows = lambda f: [r for r in csv.DictReader(l for l in open(f) if not l.startswith("#"))]
+rve, fe2, linear = rows(sys.argv[1]), list(csv.DictReader(open(sys.argv[2]))), rows(sys.argv[3])
+worst = second = 0.0
+for a, b, c in zip(rve[1:], fe2[1:], linear[1:]):
+    scale = max(abs(float(a["sigma_xx"])), abs(float(a["sigma_yy"])))
+    for k in ("xx", "xy", "yy"):
+        assert abs(float(a["eps_" + k]) - float(b["strain_" + k])) < 1e-12, (k, a["eps_" + k], b["strain_" + k])
+        worst = max(worst, abs(float(a["sigma_" + k]) - float(b["stress_" + k])) / scale)
+        second = max(second, abs(float(a["sigma_" + k]) - float(c["sigma_" + k])) / scale)
+assert worst < 1e-6, worst
+assert second > 0, "exp(strain) gave the stresses of I + strain"
+print("exp(strain): relative stress difference FE2 to fe2dem-rve", worst, "; to I + strain", second)
+PY
+
 # fe2dem-rve started from a material point of an FE2 checkpoint (after step 2 of the one-element run)
 # continues as the FE2 run and the uninterrupted fe2dem-rve run do: the same strain (total, from the
 # prepared cell), the same stresses on the rest of the path.

@@ -136,6 +136,34 @@ TEST(Rve, JammedPackingsHaveNotComeApart)
   EXPECT_FALSE(came_apart<3>(spheres.diagnostics()));
 }
 
+TEST(Rve, TheExponentialMapGivesTheCellTheVolumeOfTheVolumetricStrain)
+{
+  // isochoric in tr eps, large: I + eps loses det eps = -0.0125 of the volume, exp(eps) none
+  Mat<2> strain;
+  strain << 0.1, 0.05, 0.05, -0.1;
+  EXPECT_NEAR((deformation_for<2>(strain, false)).determinant(), 1.0 - 0.0125, 1e-15);
+  EXPECT_NEAR((deformation_for<2>(strain, true)).determinant(), 1.0, 1e-14);
+  Mat<3> e3;
+  e3 << 0.02, 0.01, 0.0, 0.01, -0.03, 0.004, 0.0, 0.004, 0.05;
+  EXPECT_NEAR(deformation_for<3>(e3, true).determinant(), std::exp(e3.trace()), 1e-14);
+  EXPECT_LT((strain_of<3>(deformation_for<3>(e3, true), true) - e3).norm(), 1e-14);
+  EXPECT_LT((strain_of<3>(deformation_for<3>(e3, false), false) - e3).norm(), 1e-16);
+  // the same to first order: 1e-6 of strain gives F within 1e-12 of I + eps
+  EXPECT_LT((deformation_for<3>(1e-6 * e3, true) - deformation_for<3>(1e-6 * e3, false)).norm(), 1e-14);
+
+  auto          packing = dense_packing<2>(200, 1e5, 0.5, 51);
+  RveParameters parameters;
+  parameters.exponential_map = true;
+  Rve<2, LinearSpringDashpot> rve(packing, parameters);
+  const double                volume = rve.committed().rve_volume();
+  Mat<2>                      shear;
+  shear << 0.02, 0.01, 0.01, -0.02;
+  ASSERT_NE(rve.apply_strain(shear).status, RveStatus::failed);
+  rve.commit();
+  EXPECT_NEAR(rve.committed().rve_volume() / volume, 1.0, 1e-13);
+  EXPECT_LT((strain_of<2>(rve.committed().cell().deformation(), true) - shear).norm(), 1e-14);
+}
+
 TEST(Rve, SameTrialTwiceGivesTheSameAnswerAndCommitMovesOn)
 {
   auto                        packing = dense_packing<2>(200, 1e5, 0.5, 51);

@@ -16,6 +16,10 @@ namespace fe2dem::micro
     double        kinetic_ratio_tolerance = 1e-4; ///< ... and kinetic / elastic energy below this
     unsigned long max_relaxation_steps   = 20000; ///< relaxation cap
     unsigned      check_every            = 50;
+    /// The cell is driven to F = exp(eps) instead of I + eps: det F = exp(tr eps), so that equal
+    /// volumetric strains give equal RVE volumes at any strain (the logarithmic strain of a stretch:
+    /// Miehe, Apel & Lambrecht, CMAME 191 (2002) 5383); the same to first order in eps.
+    bool          exponential_map        = false;
 
     void validate() const;
     /// Loading steps for a change of the deformation gradient: loading_steps, or with a strain rate the
@@ -52,6 +56,13 @@ namespace fe2dem::micro
   /// particles (rattlers are some 10-20 % of a jammed frictional packing: 87 % of the 400 disks were in
   /// the network of a band point at its critical state, p = 61 kPa), so fewer than half is a gas too.
   /// The FE2 coupling reports such an answer as failed, never averaged in.
+  /// The cell deformation a strain asks for: I + sym(eps), or exp(sym(eps)) with the exponential map.
+  template <int dim>
+  Mat<dim> deformation_for(const Mat<dim> &strain, bool exponential_map);
+  /// The strain of a cell deformation F, inverse of deformation_for: sym(F) - I, or log(sym(F)).
+  template <int dim>
+  Mat<dim> strain_of(const Mat<dim> &F, bool exponential_map);
+
   template <int dim>
   bool came_apart(const Diagnostics<dim> &d)
   {
