@@ -320,7 +320,8 @@ namespace
       prepare(rp, rve, law, loading_friction, elapsed);
 
     std::ostringstream csv;
-    csv << "# fe2dem-rve " << rp.program << ", " << dim << "D; stress tension positive (Pa), strain = sym(F) - I;\n"
+    csv << "# fe2dem-rve " << rp.program << ", " << dim << "D; stress tension positive (Pa), strain = "
+        << (rp.rve_parameters.exponential_map ? "log(sym F)" : "sym(F) - I") << ";\n"
         << "# p = -tr(sigma)/" << dim << ", q = " << (dim == 3 ? "sqrt(3/2 s:s)" : "sqrt(2 s:s)")
         << ", ev = tr(strain) (positive in dilation; small-strain), volume_ratio = det F = V/V0 (any strain)\nstep,time";
     for (int a = 0; a < dim; ++a)

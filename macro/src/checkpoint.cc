@@ -224,6 +224,7 @@ namespace fe2dem::macro
       MPI_Allreduce(&count, &total, 1, MPI_UINT64_T, MPI_SUM, comm);
       return {offset, total};
     }
+
     void check_format_version(const ParallelFile &file)
     {
       const auto version = file.read_scalar<std::int32_t>("/format_version");
