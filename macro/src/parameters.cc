@@ -262,7 +262,8 @@ namespace fe2dem::macro
                       "quarter or was halved by the line search, and kept within 1/16 to 4 times its start");
     prm.declare_entry("stagnation tolerance", "0", Patterns::Double(0),
                       "a correction that does not decrease |residual| even after every line-search halving "
-                      "(the material's noise floor: relaxed DEM RVE stresses) ends the step as converged if "
+                      "(the material's noise floor: relaxed DEM RVE stresses), or maximum iterations of corrections "
+                      "that decrease it too little, end the step at its best iterate as converged if "
                       "|residual| <= this * |internal force| (and the displacement test holds); 0: never");
     prm.declare_entry("refresh tangent after a poor correction", "false", Patterns::Bool(),
                       "true: after a correction that the line search had to shorten, or that achieved less than a "

@@ -795,6 +795,25 @@ namespace fe2dem::macro
       LA           u_best(owned, comm);
       double       best_relative = std::numeric_limits<double>::infinity();
       unsigned int best_it       = 0;
+      // Accepts the best iterate, evaluated again, as the step's stagnated end (after iteration `it`).
+      auto back_to_best = [&](unsigned int it, const char *why) {
+        LA back = u_best;
+        back.add(-1.0, u);
+        u   = u_best;
+        res = assemble(u, constraints_hom, false, t_new);
+        if (res.failed)
+          {
+            failure = res.failure;
+            return false;
+          }
+        record.iterations = it + 1;
+        log_iteration(it + 1, res.residual_norm, f_internal.l2_norm(), back.l2_norm(), 1.0, res.n_not_converged,
+                      res.first_not_converged);
+        record.stagnated = true;
+        pcout << "    " << why << ": back to iterate " << best_it << ", accepted within Newton/stagnation tolerance"
+              << std::endl;
+        return true;
+      };
       for (unsigned int it = 1; it <= np.maximum_iterations; ++it)
         {
           try
@@ -872,22 +891,7 @@ namespace fe2dem::macro
             {
               // The correction that found no decrease left |R| above the stagnation tolerance, an earlier
               // iterate of this step is within it: accept that one, evaluated again.
-              LA back = u_best;
-              back.add(-1.0, u);
-              u   = u_best;
-              res = assemble(u, constraints_hom, false, t_new);
-              if (res.failed)
-                {
-                  failure = res.failure;
-                  return false;
-                }
-              record.iterations = it + 1;
-              log_iteration(it + 1, res.residual_norm, f_internal.l2_norm(), back.l2_norm(), 1.0, res.n_not_converged,
-                            res.first_not_converged);
-              record.stagnated = true;
-              pcout << "    stagnated at the material's noise floor: back to iterate " << best_it
-                    << ", accepted within Newton/stagnation tolerance" << std::endl;
-              return true;
+              return back_to_best(it, "stagnated at the material's noise floor");
             }
           if (residual_ok && increment_ok && points_ok)
             {
@@ -919,6 +923,10 @@ namespace fe2dem::macro
                     << std::endl;
             }
         }
+      // Every correction decreased |R|, too little to reach the tolerance in the iterations allowed (past a
+      // peak: corrections held at the trust region's smallest radius): the stagnation tolerance applies.
+      if (np.stagnation_tolerance > 0 && best_relative <= np.stagnation_tolerance)
+        return back_to_best(np.maximum_iterations, "too slow a decrease in Newton/maximum iterations");
       failure = "Newton did not converge in " + std::to_string(np.maximum_iterations) + " iterations (Newton/maximum iterations)";
       if (!np.accept_unrelaxed_points && last_not_converged > 0)
         failure += "; " + std::to_string(last_not_converged) +

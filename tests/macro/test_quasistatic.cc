@@ -536,6 +536,78 @@ TEST(Newton, AStagnatedStepGoesBackToItsBestIterateWithinTheStagnationTolerance)
 }
 
 
+namespace
+{
+  /// Linear elastic with the true tangent in even cells and twice it in odd ones: the predictor misses
+  /// the linear field of the patch, every correction removes at least half of the error, and |R|
+  /// decreases at every iteration without ever stagnating.
+  class TooStiffTangent : public coupling::MaterialEvaluator<2>
+  {
+  public:
+    TooStiffTangent()
+      : elastic_(coupling::isotropic_voigt_stiffness<2>(1e9, 0.25))
+    {}
+    std::string name() const override { return "too stiff a tangent"; }
+    void        setup(const std::vector<coupling::MaterialPointId> &points) override { elastic_.setup(points); }
+    void        evaluate(const std::vector<coupling::MaterialRequest<2>> &requests, bool need_tangent,
+                         std::vector<coupling::MaterialResponse<2>> &responses) override
+    {
+      elastic_.evaluate(requests, need_tangent, responses);
+      if (need_tangent)
+        for (std::size_t k = 0; k < responses.size(); ++k)
+          if (requests[k].id.cell % 2 == 1)
+            for (auto &c : responses[k].tangent)
+              c *= 2;
+    }
+    void commit() override { elastic_.commit(); }
+    void rollback() override { elastic_.rollback(); }
+
+  private:
+    coupling::LinearElasticMaterial<2> elastic_;
+  };
+} // namespace
+
+TEST(Newton, ASlowDecreaseAtTheIterationLimitIsAcceptedOnlyBelowTheStagnationTolerance)
+{
+  // The predictor and four corrections: |R| falls at every one, and not to 1e-9.
+  auto p                          = rough_patch();
+  p.newton.maximum_iterations     = 5;
+  p.newton.stagnation_tolerance   = 0.05;
+  p.output.print_newton           = true;
+  TooStiffTangent slow;
+  ::testing::internal::CaptureStdout();
+  const auto        accepted = macro::run_quasistatic<2>(p, slow, MPI_COMM_WORLD);
+  const std::string log      = ::testing::internal::GetCapturedStdout();
+  ASSERT_TRUE(accepted.completed) << accepted.message << log;
+  ASSERT_EQ(accepted.steps.size(), 2u);
+  for (const auto &step : accepted.steps)
+    {
+      EXPECT_TRUE(step.stagnated);
+      const auto &r = step.residuals;
+      ASSERT_EQ(r.size(), 6u) << log;
+      for (std::size_t k = 1; k + 1 < r.size(); ++k)
+        EXPECT_LT(r[k], r[k - 1]) << "iteration " << k + 1 << " of step " << step.step;
+      EXPECT_EQ(r.back(), r[4]) << "the last iterate is the best one, evaluated again";
+    }
+  if (dealii::Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) == 0)
+    {
+      EXPECT_NE(log.find("too slow a decrease in Newton/maximum iterations: back to iterate 5"), std::string::npos)
+        << log;
+    }
+  std::cout << "slow patch: |R| at each iteration of step 1:";
+  for (const double r : accepted.steps[0].residuals)
+    std::cout << ' ' << r;
+  std::cout << std::endl;
+  // the same decrease against a stagnation tolerance far below it: the iteration limit ends the step
+  p.output.print_newton         = false;
+  p.newton.stagnation_tolerance = 1e-12;
+  p.output.folder               = output_folder("slow_below");
+  TooStiffTangent slow_below;
+  const auto      below = macro::run_quasistatic<2>(p, slow_below, MPI_COMM_WORLD);
+  EXPECT_FALSE(below.completed);
+  EXPECT_NE(below.message.find("Newton/maximum iterations"), std::string::npos) << below.message;
+}
+
 TEST(Newton, UnrelaxedMaterialPointsAreAcceptedOrIteratedAndCutBack)
 {
   auto p = quiet_patch(1, 4);
