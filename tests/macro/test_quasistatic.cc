@@ -466,6 +466,23 @@ namespace
   }
 } // namespace
 
+namespace
+{
+  /// A run of the solver with its standard output, the Newton log when print_newton is set.
+  struct LoggedRun
+  {
+    macro::RunSummary summary;
+    std::string       log;
+  };
+
+  LoggedRun run_logged(const macro::Parameters &p, coupling::MaterialEvaluator<2> &material)
+  {
+    ::testing::internal::CaptureStdout();
+    auto summary = macro::run_quasistatic<2>(p, material, MPI_COMM_WORLD);
+    return {std::move(summary), ::testing::internal::GetCapturedStdout()};
+  }
+} // namespace
+
 TEST(Newton, AStagnatedResidualIsAcceptedOnlyBelowTheStagnationTolerance)
 {
   auto p = rough_patch();
@@ -477,9 +494,7 @@ TEST(Newton, AStagnatedResidualIsAcceptedOnlyBelowTheStagnationTolerance)
   p.output.folder               = output_folder("accepted");
   RoughElastic rough_accepted(1e-6, 1e-12);
   p.output.print_newton = true;
-  ::testing::internal::CaptureStdout();
-  const auto        accepted = macro::run_quasistatic<2>(p, rough_accepted, MPI_COMM_WORLD);
-  const std::string log      = ::testing::internal::GetCapturedStdout();
+  const auto [accepted, log] = run_logged(p, rough_accepted);
   ASSERT_TRUE(accepted.completed) << accepted.message;
   EXPECT_EQ(accepted.steps.size(), 2u);
   for (const auto &step : accepted.steps)
@@ -514,9 +529,7 @@ TEST(Newton, AStagnatedStepGoesBackToItsBestIterateWithinTheStagnationTolerance)
   p.newton.stagnation_tolerance = 2e-4;
   p.output.print_newton           = true;
   RoughElastic rough(1e-6, 1e-12);
-  ::testing::internal::CaptureStdout();
-  const auto        summary = macro::run_quasistatic<2>(p, rough, MPI_COMM_WORLD);
-  const std::string log     = ::testing::internal::GetCapturedStdout();
+  const auto [summary, log] = run_logged(p, rough);
   ASSERT_TRUE(summary.completed) << summary.message << log;
   ASSERT_EQ(summary.steps.size(), 2u);
   for (const auto &step : summary.steps)
@@ -575,9 +588,7 @@ TEST(Newton, ASlowDecreaseAtTheIterationLimitIsAcceptedOnlyBelowTheStagnationTol
   p.newton.stagnation_tolerance   = 0.05;
   p.output.print_newton           = true;
   TooStiffTangent slow;
-  ::testing::internal::CaptureStdout();
-  const auto        accepted = macro::run_quasistatic<2>(p, slow, MPI_COMM_WORLD);
-  const std::string log      = ::testing::internal::GetCapturedStdout();
+  const auto [accepted, log] = run_logged(p, slow);
   ASSERT_TRUE(accepted.completed) << accepted.message << log;
   ASSERT_EQ(accepted.steps.size(), 2u);
   for (const auto &step : accepted.steps)
@@ -614,9 +625,7 @@ TEST(Newton, UnrelaxedMaterialPointsAreAcceptedOrIteratedAndCutBack)
   // The patch strain is about 1.1e-3 at t = 1: one step, unless increments above 3e-4 do not count.
   UnrelaxedAboveAnIncrement accepting(3e-4);
   p.output.print_newton = true;
-  ::testing::internal::CaptureStdout();
-  const auto        accepted = macro::run_quasistatic<2>(p, accepting, MPI_COMM_WORLD);
-  const std::string log      = ::testing::internal::GetCapturedStdout();
+  const auto [accepted, log] = run_logged(p, accepting);
   p.output.print_newton      = false;
   ASSERT_TRUE(accepted.completed) << accepted.message;
   EXPECT_EQ(accepted.steps.size(), 1u);
