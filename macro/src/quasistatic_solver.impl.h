@@ -187,7 +187,8 @@ namespace fe2dem::macro
       void     strain_operators(const FEValues<dim> &fe_values, std::vector<std::vector<SymmetricTensor<2, dim>>> &B) const;
       /// The material points' strains of a cell from `ghosted`, with the same volumetric part as B.
       void     point_strains(const FEValues<dim> &fe_values, std::vector<SymmetricTensor<2, dim>> &strains) const;
-      double   largest_strain_of(const LA &du);
+      /// The largest strain norm that du makes at a material point, and that point ("cell c, q k").
+      std::pair<double, std::string> largest_strain_of(const LA &du);
       bool     newton_step(double t_old, double t_new, StepRecord &record, std::string &failure);
       void     record_step(const StepRecord &record, double wall);
       void     write_history_files();
@@ -732,21 +733,37 @@ namespace fe2dem::macro
     }
 
     template <int dim>
-    double QuasistaticSolver<dim>::largest_strain_of(const LA &du)
+    std::pair<double, std::string> QuasistaticSolver<dim>::largest_strain_of(const LA &du)
     {
       ghosted = du;
       FEValues<dim>                        fe_values(mapping, fe, quadrature, update_gradients | update_JxW_values);
       std::vector<SymmetricTensor<2, dim>> strains(quadrature.size());
       double                               largest = 0;
+      std::size_t                          k = 0, k_largest = 0; // cells and points in point_ids order
       for (const auto &cell : dof_handler.active_cell_iterators())
         if (cell->is_locally_owned())
           {
             fe_values.reinit(cell);
             point_strains(fe_values, strains);
             for (const auto &e : strains)
-              largest = std::max(largest, e.norm());
+              {
+                if (e.norm() > largest)
+                  {
+                    largest   = e.norm();
+                    k_largest = k;
+                  }
+                ++k;
+              }
           }
-      return Utilities::MPI::max(largest, comm);
+      const std::string where = point_ids.empty() ? std::string() :
+                                                    "cell " + std::to_string(point_ids[k_largest].cell) + ", q " +
+                                                      std::to_string(point_ids[k_largest].q);
+      // the largest over the ranks, the lowest rank's on a tie
+      std::pair<double, std::string> global{-1.0, std::string()};
+      for (const auto &local : Utilities::MPI::all_gather(comm, std::make_pair(largest, where)))
+        if (local.first > global.first)
+          global = local;
+      return global;
     }
 
     template <int dim>
@@ -755,8 +772,11 @@ namespace fe2dem::macro
       const auto &np = prm.newton;
       LA          du(owned, comm), u_try(owned, comm);
       newton_rows.reserve(newton_rows.size() + np.maximum_iterations);
+      // alpha: the fraction of the correction taken; limited: the trust region's part of it, and limited_by
+      // the material point and strain change that set it (empty: not limited)
       auto log_iteration = [&](unsigned int it, double residual, double reference, double du_norm, double alpha,
-                               unsigned int not_converged, const std::string &first_not_converged) {
+                               unsigned int not_converged, const std::string &first_not_converged, double limited = 1,
+                               const std::string &limited_by = std::string()) {
         record.residuals.push_back(residual);
         std::ostringstream row;
         row << std::setprecision(10) << record.step << ',' << record.cutbacks << ',' << it << ',' << residual << ','
@@ -765,7 +785,9 @@ namespace fe2dem::macro
         if (prm.output.print_newton)
           pcout << "    newton " << std::setw(2) << it << ": |R| = " << std::scientific << std::setprecision(3) << residual
                 << " (rel " << (reference > 0 ? residual / reference : 0.0) << "), |du| = " << du_norm
-                << (alpha < 1 ? ", line search " + std::to_string(alpha) : std::string()) << std::defaultfloat
+                << (limited < 1 ? ", trust region " + std::to_string(limited) + " (" + limited_by + ")" : std::string())
+                << (alpha < limited ? ", line search " + std::to_string(alpha / limited) : std::string())
+                << std::defaultfloat
                 << (not_converged ? ", " + std::to_string(not_converged) + " material points not converged (" +
                                       first_not_converged + (not_converged > 1 ? ", ..." : "") + ")"
                                   : "")
@@ -828,12 +850,18 @@ namespace fe2dem::macro
           (it == 1 ? constraints_step : constraints_hom).distribute(du);
           const double previous = res.residual_norm;
           double       alpha    = 1;
+          std::string  limited_by;
           if (it > 1 && radius > 0)
             {
               // Trust region on the material input (Nocedal & Wright 2006, Ch. 4, here in the strain norm).
-              const double largest = largest_strain_of(du);
+              const auto [largest, where] = largest_strain_of(du);
               if (largest > radius)
-                alpha = radius / largest;
+                {
+                  alpha = radius / largest;
+                  std::ostringstream why;
+                  why << where << ": |d strain| " << std::scientific << std::setprecision(2) << largest;
+                  limited_by = why.str();
+                }
             }
           const double alpha_limited = alpha;
           bool         decreased     = false;
@@ -869,7 +897,8 @@ namespace fe2dem::macro
           const double u_norm   = u.l2_norm();
           const double reference = f_internal.l2_norm();
           record.iterations     = it;
-          log_iteration(it, res.residual_norm, reference, du_norm, alpha, res.n_not_converged, res.first_not_converged);
+          log_iteration(it, res.residual_norm, reference, du_norm, alpha, res.n_not_converged, res.first_not_converged,
+                        alpha_limited, limited_by);
           if (!std::isfinite(res.residual_norm))
             {
               failure = "the residual is not finite";

@@ -483,6 +483,39 @@ namespace
   }
 } // namespace
 
+TEST(Newton, TheLogNamesThePointThatLimitsACorrection)
+{
+  // A fixed limit of 3e-4 on the plastic plate: corrections scaled to it name the material point whose
+  // strain change set the scale, and that change times the scale is the limit.
+  auto p                             = quiet_plastic_plate(100);
+  p.newton.maximum_strain_correction = 3e-4;
+  p.output.print_newton              = true;
+  auto material                      = p.material.create<2>();
+  const auto [run, log]              = run_logged(p, *material);
+  ASSERT_TRUE(run.completed) << run.message;
+  if (dealii::Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) != 0)
+    return; // rank 0 prints
+  std::istringstream lines(log);
+  std::string        line;
+  unsigned int       limited = 0;
+  while (std::getline(lines, line))
+    {
+      const auto at = line.find(", trust region ");
+      if (at == std::string::npos)
+        continue;
+      ++limited;
+      const double fraction = std::stod(line.substr(at + 15));
+      const auto   cell     = line.find("(cell ", at);
+      const auto   change   = line.find(": |d strain| ", at);
+      ASSERT_NE(cell, std::string::npos) << line;
+      ASSERT_NE(change, std::string::npos) << line;
+      EXPECT_NE(line.find(", q ", cell), std::string::npos) << line;
+      EXPECT_LT(fraction, 1.0) << line;
+      EXPECT_NEAR(fraction * std::stod(line.substr(change + 13)), 3e-4, 3e-4 * 1e-2) << line;
+    }
+  EXPECT_GT(limited, 5u) << log;
+}
+
 TEST(Newton, AStagnatedResidualIsAcceptedOnlyBelowTheStagnationTolerance)
 {
   auto p = rough_patch();
