@@ -440,8 +440,7 @@ namespace fe2dem::macro
     p.material             = std::string(material.begin(), material.end());
     const PointIndex index(file);
     if (!index.has(id))
-      file.fail("no material point (cell " + std::to_string(id.cell) + ", q " + std::to_string(id.q) +
-                ") among its " + std::to_string(index.size()) + " (cell: the key fe2dem prints in its messages)");
+      file.fail("no material point (" + coupling::point_name(id) + ") among its " + std::to_string(index.size()) + " (cell: the key fe2dem prints in its messages)");
     p.bytes = index.state_of(id);
     return p;
   }

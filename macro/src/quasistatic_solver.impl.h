@@ -560,15 +560,13 @@ namespace fe2dem::macro
           if (responses[k].status == MaterialStatus::failed || !finite)
             {
               if (local_failure.empty())
-                local_failure = "material point (cell " + std::to_string(point_ids[k].cell) + ", q " +
-                                std::to_string(point_ids[k].q) + "): " +
+                local_failure = "material point (" + coupling::point_name(point_ids[k]) + "): " +
                                 (finite ? responses[k].message : std::string("non-finite stress"));
             }
           else if (responses[k].status == MaterialStatus::not_converged)
             {
               if (result.n_not_converged++ == 0)
-                result.first_not_converged =
-                  "cell " + std::to_string(point_ids[k].cell) + ", q " + std::to_string(point_ids[k].q);
+                result.first_not_converged = coupling::point_name(point_ids[k]);
             }
         }
       result.n_not_converged = Utilities::MPI::sum(result.n_not_converged, comm);
@@ -755,9 +753,7 @@ namespace fe2dem::macro
                 ++k;
               }
           }
-      const std::string where = point_ids.empty() ? std::string() :
-                                                    "cell " + std::to_string(point_ids[k_largest].cell) + ", q " +
-                                                      std::to_string(point_ids[k_largest].q);
+      const std::string where = point_ids.empty() ? std::string() : coupling::point_name(point_ids[k_largest]);
       // the largest over the ranks, the lowest rank's on a tie
       std::pair<double, std::string> global{-1.0, std::string()};
       for (const auto &local : Utilities::MPI::all_gather(comm, std::make_pair(largest, where)))

@@ -27,6 +27,12 @@ namespace fe2dem::coupling
     }
   };
 
+  /// "cell c, q k": how logs and messages name a material point.
+  inline std::string point_name(const MaterialPointId &id)
+  {
+    return "cell " + std::to_string(id.cell) + ", q " + std::to_string(id.q);
+  }
+
   struct MaterialPointIdHash
   {
     std::size_t operator()(const MaterialPointId &id) const noexcept
