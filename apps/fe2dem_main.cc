@@ -1,5 +1,6 @@
-// fe2dem case.prm [--restart FILE]: a quasistatic macroscale run (mpirun -np N fe2dem case.prm),
-// or its continuation from a checkpoint written by an earlier run (any number of ranks).
+// fe2dem case.prm [--restart FILE [--accept-checkpoint-parameters]]: a quasistatic macroscale run
+// (mpirun -np N fe2dem case.prm), or its continuation from a checkpoint written by an earlier run (any
+// number of ranks); DEM parameters that differ from the checkpoint's are refused unless accepted.
 // fe2dem --check A.prm [B.prm ...]: parses and validates parameter files without running them.
 // Exit codes: 0 done, 1 bad input (named), 2 usage, 3 a load step that could not be completed.
 #include <fe2dem/coupling/material_parameters.h>
@@ -20,7 +21,7 @@ namespace
   using namespace fe2dem;
 
   template <int dim>
-  int run(const macro::Parameters &p, MPI_Comm comm, bool root, const std::string &restart)
+  int run(const macro::Parameters &p, MPI_Comm comm, bool root, const macro::Restart &restart)
   {
     auto       material = p.material.create<dim>();
     const auto summary  = macro::run_quasistatic<dim>(p, *material, comm, restart);
@@ -99,25 +100,28 @@ int main(int argc, char **argv)
         std::fprintf(stderr, "usage: fe2dem --check A.prm [B.prm ...]\n");
       return argc == 2 ? 2 : all_ok ? 0 : 1;
     }
-  std::string restart;
-  if (argc == 4 && std::string(argv[2]) == "--restart")
-    restart = argv[3];
-  else if (argc != 2 || argv[1][0] == '-')
+  macro::Restart restart;
+  if ((argc == 4 || argc == 5) && std::string(argv[2]) == "--restart")
+    restart = macro::Restart(argv[3], argc == 5);
+  if (argc == 5 && std::string(argv[4]) != "--accept-checkpoint-parameters")
+    restart.file.clear();
+  if (restart.file.empty() && (argc != 2 || argv[1][0] == '-'))
     {
       if (root)
-        std::fprintf(stderr, "usage: fe2dem case.prm [--restart CHECKPOINT.h5] | --check A.prm [B.prm ...] | --print-parameters\n");
+        std::fprintf(stderr, "usage: fe2dem case.prm [--restart CHECKPOINT.h5 [--accept-checkpoint-parameters]] | "
+                             "--check A.prm [B.prm ...] | --print-parameters\n");
       return 2;
     }
   try
     {
       if (!std::ifstream(argv[1]))
         throw micro::InputError(std::string("cannot open the parameter file '") + argv[1] + "'");
-      if (!restart.empty() && !std::ifstream(restart))
-        throw micro::InputError("--restart: cannot open the checkpoint file '" + restart + "'");
+      if (!restart.file.empty() && !std::ifstream(restart.file))
+        throw micro::InputError("--restart: cannot open the checkpoint file '" + restart.file + "'");
       prm.parse_input(argv[1]);
       macro::Parameters p;
       p.parse(prm);
-      p.material.dem.states_from_checkpoint = !restart.empty(); // no RVE preparation to throw away
+      p.material.dem.states_from_checkpoint = !restart.file.empty(); // no RVE preparation to throw away
       return p.dimension == 2 ? run<2>(p, comm, root, restart) : run<3>(p, comm, root, restart);
     }
   catch (const dealii::ExceptionBase &e)

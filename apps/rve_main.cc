@@ -76,8 +76,7 @@ namespace
       prm.leave_subsection();
       prm.enter_subsection("Contact law");
       prm.declare_entry("law", "linear", Patterns::Selection(contact_law_names()), "Contact law");
-      LinearSpringDashpot::Parameters::declare(prm);
-      HertzMindlin::Parameters::declare(prm);
+      declare_contact_laws(prm);
       prm.leave_subsection();
       IntegrationParameters::declare(prm);
       prm.enter_subsection("Preparation");
@@ -201,9 +200,8 @@ namespace
   template <class Law>
   typename Law::Parameters law_parameters(ParameterHandler &prm)
   {
-    typename Law::Parameters p;
     prm.enter_subsection("Contact law");
-    p.parse(prm);
+    const auto p = std::get<typename Law::Parameters>(parse_contact_law(prm, Law::name));
     prm.leave_subsection();
     return p;
   }

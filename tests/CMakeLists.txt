@@ -2,6 +2,7 @@ include(GoogleTest)
 add_executable(fe2dem-test-micro
   micro/test_periodic_cell.cc
   micro/test_contact_laws.cc
+  micro/test_contact_law_contract.cc
   micro/test_dem_system.cc
   micro/test_packing_file.cc
   micro/test_state_file.cc

@@ -47,7 +47,21 @@ namespace fe2dem::coupling
   template <int dim, class Law>
   DemPoint<dim, Law>::DemPoint(const Rve<dim, Law> &rve)
     : rve_(rve)
+    , setup_law_(rve.committed().law_parameters())
+    , setup_integration_(rve.committed().integration_parameters())
   {}
+
+  template <int dim, class Law>
+  std::string DemPoint<dim, Law>::setup_differences() const
+  {
+    const auto &state = rve_.committed();
+    std::string d     = law_parameter_differences<Law>(setup_law_, state.law_parameters(), "checkpoint");
+    const std::string integration =
+      integration_parameter_differences(setup_integration_, state.integration_parameters(), "checkpoint");
+    if (!d.empty() && !integration.empty())
+      d += ", ";
+    return d + integration;
+  }
 
   template <int dim, class Law>
   PointAnswer<dim> DemPoint<dim, Law>::convert(const RveResponse<dim> &r) const
@@ -222,7 +236,8 @@ namespace fe2dem::coupling
       };
       PoolParameters pool = p.pool;
       pool.work_name      = "dem_steps";
-      return std::make_unique<PointPool<dim, DemPoint<dim, Law>>>(comm, factory, pool, "dem rve (" + p.law + ")");
+      return std::make_unique<PointPool<dim, DemPoint<dim, Law>>>(comm, factory, pool,
+                                                                  "dem rve (" + std::string(Law::name) + ")");
     }
   } // namespace
 
@@ -230,11 +245,9 @@ namespace fe2dem::coupling
   std::unique_ptr<MaterialEvaluator<dim>> make_dem_rve_material(const DemRveParameters &p, MPI_Comm comm)
   {
     p.rve.validate();
-    if (p.law == "linear")
-      return make_pool<dim, LinearSpringDashpot>(p, p.linear, comm);
-    if (p.law == "hertz mindlin")
-      return make_pool<dim, HertzMindlin>(p, p.hertz, comm);
-    throw InputError("Material/DEM RVE/contact law: unknown law '" + p.law + "'");
+    return with_contact_law(p.contact_law, [&](auto law, const auto &parameters) {
+      return make_pool<dim, decltype(law)>(p, parameters, comm);
+    });
   }
 
   template <int dim, class Law>

@@ -111,10 +111,10 @@ namespace fe2dem::coupling
     prm.declare_entry("compaction friction", "0", Double(0), "generate: friction during compaction (0: dense)");
     prm.declare_entry("compaction local damping", "0.2", Double(0, 0.99), "generate: Cundall damping of the compaction");
     prm.declare_entry("loading local damping", "0.1", Double(0, 0.99), "Cundall damping while driven by the macro strain");
-    prm.declare_entry("contact law", "linear", Selection("linear|hertz mindlin"), "contact law of subsection Contact law");
+    prm.declare_entry("contact law", "linear", Selection(micro::contact_law_names()),
+                      "contact law of subsection Contact law");
     prm.enter_subsection("Contact law");
-    micro::LinearSpringDashpot::Parameters::declare(prm);
-    micro::HertzMindlin::Parameters::declare(prm);
+    micro::declare_contact_laws(prm);
     prm.leave_subsection();
     micro::IntegrationParameters::declare(prm);
     prm.declare_entry("loading steps", "2000", Integer(1), "DEM steps from the converged to the trial strain");
@@ -163,12 +163,9 @@ namespace fe2dem::coupling
     compaction_friction  = prm.get_double("compaction friction");
     compaction_damping   = prm.get_double("compaction local damping");
     loading_damping      = prm.get_double("loading local damping");
-    law                  = prm.get("contact law");
+    const std::string law = prm.get("contact law");
     prm.enter_subsection("Contact law");
-    if (law == "linear")
-      linear.parse(prm);
-    else
-      hertz.parse(prm);
+    contact_law = micro::parse_contact_law(prm, law);
     prm.leave_subsection();
     integration.parse(prm);
     rve.loading_steps           = prm.get_integer("loading steps");

@@ -342,6 +342,26 @@ namespace fe2dem::macro
       throw InputError("checkpoint " + path + ": cannot rename " + temporary + " to it");
   }
 
+  namespace
+  {
+    /// Collective: the message of the lowest rank whose message is not empty (empty on every rank if none).
+    std::string first_message(MPI_Comm comm, const std::string &local)
+    {
+      int rank = 0, n_ranks = 1;
+      MPI_Comm_rank(comm, &rank);
+      MPI_Comm_size(comm, &n_ranks);
+      int mine = local.empty() ? n_ranks : rank, first = n_ranks;
+      MPI_Allreduce(&mine, &first, 1, MPI_INT, MPI_MIN, comm);
+      if (first == n_ranks)
+        return {};
+      unsigned long long size = local.size();
+      MPI_Bcast(&size, 1, MPI_UNSIGNED_LONG_LONG, first, comm);
+      std::string message = rank == first ? local : std::string(size, ' ');
+      MPI_Bcast(message.data(), static_cast<int>(size), MPI_CHAR, first, comm);
+      return message;
+    }
+  } // namespace
+
   template <int dim>
   CheckpointData read_checkpoint(MPI_Comm comm, const std::string &path, coupling::MaterialEvaluator<dim> &material)
   {
@@ -400,22 +420,30 @@ namespace fe2dem::macro
     if (all_held != index.size())
       file.fail("it holds the states of " + std::to_string(index.size()) + " material points, this run has " +
                 std::to_string(all_held) + " (another mesh, quadrature or material?)");
-    std::string missing;
+    std::string failure; // of this rank's first point that could not be loaded
     for (const auto &id : held)
       {
         if (!index.has(id))
           {
-            missing = "cell key " + std::to_string(id.cell) + ", q " + std::to_string(id.q);
+            failure = "no state for a material point of this mesh (cell key " + std::to_string(id.cell) + ", q " +
+                      std::to_string(id.q) + ") (another mesh or quadrature?)";
             break;
           }
-        material.load_point(id, index.state_of(id));
+        try
+          {
+            material.load_point(id, index.state_of(id));
+          }
+        catch (const std::exception &e)
+          {
+            failure = "the state of material point (" + coupling::point_name(id) + ") cannot be loaded: " + e.what();
+            break;
+          }
       }
-    // Collective verdict, so that no rank waits for another that gave up.
-    int ok = missing.empty(), all_ok = 0;
-    MPI_Allreduce(&ok, &all_ok, 1, MPI_INT, MPI_MIN, comm);
-    if (!all_ok)
-      file.fail("no state for a material point of this mesh" + (missing.empty() ? std::string() : " (" + missing + ")") +
-                " (another mesh or quadrature?)");
+    // Collective verdict, so that no rank waits for another that gave up; every rank throws the same.
+    failure = first_message(comm, failure);
+    if (!failure.empty())
+      file.fail(failure);
+    d.parameter_differences = first_message(comm, material.loaded_parameter_differences());
     return d;
   }
 

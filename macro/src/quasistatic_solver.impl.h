@@ -159,7 +159,7 @@ namespace fe2dem::macro
     {
     public:
       QuasistaticSolver(const Parameters &p, coupling::MaterialEvaluator<dim> &material, MPI_Comm comm);
-      RunSummary run(const std::string &restart_file);
+      RunSummary run(const Restart &restart);
       void       silence_timer() { timer.disable_output(); }
 
     private:
@@ -195,7 +195,7 @@ namespace fe2dem::macro
       void     write_fields(unsigned int step, double time);
       void     write_pvd();
       std::string write_checkpoint_file(unsigned int step, double time, double step_size);
-      void     restore(const std::string &path, unsigned int &step, double &time, double &step_size);
+      void     restore(const Restart &restart, unsigned int &step, double &time, double &step_size);
       void     finish(RunSummary &summary);
       std::vector<double> reactions_of(int boundary_id);
 
@@ -1121,10 +1121,18 @@ namespace fe2dem::macro
     }
 
     template <int dim>
-    void QuasistaticSolver<dim>::restore(const std::string &path, unsigned int &step, double &time, double &step_size)
+    void QuasistaticSolver<dim>::restore(const Restart &restart, unsigned int &step, double &time, double &step_size)
     {
-      const CheckpointData d = read_checkpoint<dim>(comm, path, material);
+      const std::string   &path  = restart.file;
+      const CheckpointData d     = read_checkpoint<dim>(comm, path, material);
       const std::string    where = "--restart " + path + ": ";
+      if (!d.parameter_differences.empty() && !restart.accept_checkpoint_parameters)
+        throw InputError(where + "the prm's DEM RVE parameters differ from those the checkpoint's RVEs carry: " +
+                         d.parameter_differences + ". Set them as in the checkpoint, or add "
+                         "--accept-checkpoint-parameters to go on with the checkpoint's values");
+      if (!d.parameter_differences.empty())
+        pcout << "  --accept-checkpoint-parameters: the RVEs go on with the checkpoint's parameters, not the prm's: "
+              << d.parameter_differences << std::endl;
       if (d.cell_keys.size() != triangulation.n_global_active_cells())
         throw InputError(where + "the checkpoint has " + std::to_string(d.cell_keys.size()) + " cells, the mesh of the prm " +
                          std::to_string(triangulation.n_global_active_cells()) + " (Geometry or refinements changed?)");
@@ -1308,8 +1316,9 @@ namespace fe2dem::macro
     }
 
     template <int dim>
-    RunSummary QuasistaticSolver<dim>::run(const std::string &restart_file)
+    RunSummary QuasistaticSolver<dim>::run(const Restart &restart)
     {
+      const std::string &restart_file = restart.file;
       RunSummary summary;
       const auto &tp = prm.time;
       if (Utilities::MPI::this_mpi_process(comm) == 0)
@@ -1330,7 +1339,7 @@ namespace fe2dem::macro
         {
           {
             TimerOutput::Scope scope(timer, "checkpoint");
-            restore(restart_file, step, t, dt);
+            restore(restart, step, t, dt);
           }
           // The residual of the restored state: that of its converged step when nothing changed.
           const auto restored = assemble(u_n, constraints_hom, false, t);
@@ -1439,12 +1448,12 @@ namespace fe2dem::macro
 
   template <int dim>
   RunSummary run_quasistatic(const Parameters &parameters, coupling::MaterialEvaluator<dim> &material, MPI_Comm communicator,
-                             const std::string &restart_file)
+                             const Restart &restart)
   {
     auto solver = std::make_unique<internal::QuasistaticSolver<dim>>(parameters, material, communicator);
     try
       {
-        return solver->run(restart_file);
+        return solver->run(restart);
       }
     catch (...)
       {

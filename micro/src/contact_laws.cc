@@ -1,4 +1,5 @@
-// Parameter validation and the law registry's names (no deal.II: see parameters.cc for the prm side).
+// The law registry's names, and the integration parameters' validation (no deal.II: see parameters.cc
+// for the prm side).
 #include <fe2dem/micro/contact_laws.h>
 #include <fe2dem/micro/dem_system.h>
 
@@ -12,31 +13,9 @@ namespace fe2dem::micro
     return names;
   }
 
-  namespace
+  std::string contact_law_name(const ContactLawParameters &parameters)
   {
-    void validate_rolling(const RollingResistance &r)
-    {
-      require(r.mu_r >= 0.0, "rolling friction", r.mu_r, ">= 0");
-      require(r.stiffness >= 0.0, "rolling stiffness", r.stiffness, ">= 0 (0: Ai et al. 2011 estimate)");
-    }
-  } // namespace
-
-  void LinearSpringDashpot::Parameters::validate() const
-  {
-    require(kn > 0.0, "normal stiffness", kn, "> 0 N/m");
-    require(kt >= 0.0, "tangential stiffness", kt, ">= 0 N/m");
-    require(damping_ratio >= 0.0 && damping_ratio < 1.0, "normal damping ratio", damping_ratio, "[0, 1)");
-    require(friction >= 0.0, "friction", friction, ">= 0");
-    validate_rolling(rolling);
-  }
-
-  void HertzMindlin::Parameters::validate() const
-  {
-    require(youngs_modulus > 0.0, "Young's modulus", youngs_modulus, "> 0 Pa");
-    require(poisson_ratio > -1.0 && poisson_ratio < 0.5, "Poisson's ratio", poisson_ratio, "(-1, 0.5)");
-    require(damping_ratio >= 0.0 && damping_ratio < 1.0, "normal damping ratio", damping_ratio, "[0, 1)");
-    require(friction >= 0.0, "friction", friction, ">= 0");
-    validate_rolling(rolling);
+    return with_contact_law(parameters, [](auto law, const auto &) { return std::string(decltype(law)::name); });
   }
 
   void IntegrationParameters::validate(int dim) const
@@ -51,5 +30,29 @@ namespace fe2dem::micro
     require(time_step_safety > 0.0 && time_step_safety <= 1.0, "time step safety factor", time_step_safety, "(0, 1]");
     require(coordination_estimate >= 0.0, "coordination for time step", coordination_estimate, ">= 0");
     require(runaway_factor > 1.0, "runaway kinetic energy factor", runaway_factor, "> 1");
+  }
+
+  std::string integration_parameter_differences(const IntegrationParameters &a, const IntegrationParameters &b,
+                                                const std::string &label)
+  {
+    std::string out;
+    auto        compare = [&](const char *name, double x, double y) {
+      if (!(x == y))
+        out += (out.empty() ? "" : ", ") + std::string(name) + " = " + round_trip_string(x) + " (" + label + ": " +
+               round_trip_string(y) + ")";
+    };
+    // the prm entries of IntegrationParameters::declare
+    compare("time step", a.time_step, b.time_step);
+    compare("density", a.density, b.density);
+    compare("thickness", a.thickness, b.thickness);
+    compare("local damping", a.local_damping, b.local_damping);
+    compare("verlet skin", a.skin_ratio, b.skin_ratio);
+    compare("search skin", a.search_skin_ratio, b.search_skin_ratio);
+    compare("time step safety factor", a.time_step_safety, b.time_step_safety);
+    compare("coordination for time step", a.coordination_estimate, b.coordination_estimate);
+    compare("kinetic stress", a.kinetic_stress, b.kinetic_stress);
+    compare("energy tracking", a.track_energy, b.track_energy);
+    compare("runaway kinetic energy factor", a.runaway_factor, b.runaway_factor);
+    return out;
   }
 } // namespace fe2dem::micro

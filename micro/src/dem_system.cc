@@ -16,17 +16,6 @@ namespace fe2dem::micro
 {
   namespace
   {
-    template <class History>
-    History zero_history()
-    {
-      // Eigen's fixed-size vectors are plain arrays with user-written copies: bitwise copyable in fact
-      static_assert(std::is_trivially_destructible_v<History> && std::is_standard_layout_v<History>,
-                    "a contact history must be a plain aggregate of numbers");
-      History h;
-      std::memset(static_cast<void *>(&h), 0, sizeof(History));
-      return h;
-    }
-
     /// Calls fn(Features<...>{}) with the four run-time switches turned into compile-time constants, so
     /// that the inner loops carry no branch for what the scene does not need.
     template <class Fn>
@@ -90,7 +79,7 @@ namespace fe2dem::micro
                                  const IntegrationParameters &integration)
     : cell_(cell), law_(law), integration_(integration)
   {
-    law_.validate();
+    validate_law_parameters<Law>(law_);
     integration_.validate(dim);
     if (positions.size() != radii.size())
       throw InputError("packing: " + std::to_string(positions.size()) + " positions but " +
@@ -137,7 +126,7 @@ namespace fe2dem::micro
   template <int dim, class Law>
   void DemSystem<dim, Law>::set_law_parameters(const LawParameters &law)
   {
-    law.validate();
+    validate_law_parameters<Law>(law);
     law_ = law;
     if (!Law::has_rolling(law_))
       rolling_moment_.clear();
@@ -952,8 +941,8 @@ namespace fe2dem::micro
       ++count[i], ++count[j], ++d.n_contacts;
       d.max_overlap_ratio = std::max(d.max_overlap_ratio, overlap / r_eff);
       // contact force magnitude from the force each particle receives is not stored per contact;
-      // the elastic normal force k_n delta is the measure used for the unbalanced-force ratio
-      sum_fn += Law::normal_stiffness(law_, r_eff, overlap) * overlap * (std::is_same_v<Law, HertzMindlin> ? 2.0 / 3.0 : 1.0);
+      // the law's elastic normal force is the measure used for the unbalanced-force ratio
+      sum_fn += Law::elastic_normal_force(law_, r_eff, overlap);
     });
     if (d.n_contacts > 0)
       d.fabric /= static_cast<double>(d.n_contacts);

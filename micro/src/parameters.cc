@@ -1,4 +1,4 @@
-// Validation and ParameterHandler declare/parse of the micro/ parameter aggregates. This is the only
+// ParameterHandler declare/parse of the micro/ parameter aggregates and of the contact laws' entries. This is the only
 // micro/ translation unit that includes a deal.II header (base only, no FE).
 #include <fe2dem/micro/contact_laws.h>
 #include <fe2dem/micro/dem_system.h>
@@ -13,65 +13,33 @@ namespace fe2dem::micro
 
   namespace
   {
-    void declare_rolling(ParameterHandler &prm)
+    template <class Law>
+    void declare_law(ParameterHandler &prm)
     {
-      prm.declare_entry("rolling friction", "0", Double(0), "Rolling-resistance coefficient mu_r (0: off)");
-      prm.declare_entry("rolling stiffness", "0", Double(0),
-                        "Rolling stiffness k_r in N m/rad (0: 2.25 k_n mu_r^2 R*^2, Ai et al. 2011)");
-    }
-    void parse_rolling(ParameterHandler &prm, RollingResistance &r)
-    {
-      r.mu_r      = prm.get_double("rolling friction");
-      r.stiffness = prm.get_double("rolling stiffness");
+      prm.enter_subsection(Law::prm_subsection);
+      for (const auto &e : Law::parameter_entries())
+        prm.declare_entry(e.name, e.default_value, Double(), e.documentation);
+      prm.leave_subsection();
     }
   } // namespace
 
-
-  void LinearSpringDashpot::Parameters::declare(ParameterHandler &prm)
+  void declare_contact_laws(ParameterHandler &prm)
   {
-    prm.enter_subsection("Linear");
-    prm.declare_entry("normal stiffness", "1e5", Double(), "k_n in N/m (> 0)");
-    prm.declare_entry("tangential stiffness", "5e4", Double(), "k_t in N/m (>= 0)");
-    prm.declare_entry("normal damping ratio", "0", Double(), "beta in [0,1): c_n = 2 beta sqrt(m* k_n)");
-    prm.declare_entry("friction", "0.5", Double(), "Coulomb friction coefficient mu (>= 0)");
-    declare_rolling(prm);
-    prm.leave_subsection();
+    std::apply([&](auto... law) { (declare_law<decltype(law)>(prm), ...); }, ContactLaws{});
   }
 
-  void LinearSpringDashpot::Parameters::parse(ParameterHandler &prm)
+  ContactLawParameters parse_contact_law(ParameterHandler &prm, const std::string &name)
   {
-    prm.enter_subsection("Linear");
-    kn            = prm.get_double("normal stiffness");
-    kt            = prm.get_double("tangential stiffness");
-    damping_ratio = prm.get_double("normal damping ratio");
-    friction      = prm.get_double("friction");
-    parse_rolling(prm, rolling);
-    prm.leave_subsection();
-    validate();
-  }
-
-
-  void HertzMindlin::Parameters::declare(ParameterHandler &prm)
-  {
-    prm.enter_subsection("Hertz Mindlin");
-    prm.declare_entry("Young's modulus", "7e10", Double(), "E of the particle material, Pa (> 0)");
-    prm.declare_entry("Poisson's ratio", "0.25", Double(), "nu in (-1, 0.5)");
-    prm.declare_entry("normal damping ratio", "0", Double(), "beta in [0,1): c_n = 2 beta sqrt(m* k_n(delta))");
-    prm.declare_entry("friction", "0.5", Double(), "Coulomb friction coefficient mu (>= 0)");
-    declare_rolling(prm);
-    prm.leave_subsection();
-  }
-
-  void HertzMindlin::Parameters::parse(ParameterHandler &prm)
-  {
-    prm.enter_subsection("Hertz Mindlin");
-    youngs_modulus = prm.get_double("Young's modulus");
-    poisson_ratio  = prm.get_double("Poisson's ratio");
-    damping_ratio  = prm.get_double("normal damping ratio");
-    friction       = prm.get_double("friction");
-    parse_rolling(prm, rolling);
-    prm.leave_subsection();
-    validate();
+    return with_contact_law(name, [&](auto law) -> ContactLawParameters {
+      using Law = decltype(law);
+      typename Law::Parameters p;
+      prm.enter_subsection(Law::prm_subsection);
+      for (const auto &e : Law::parameter_entries())
+        e.field(p) = prm.get_double(e.name);
+      prm.leave_subsection();
+      validate_law_parameters<Law>(p);
+      return p;
+    });
   }
 
 

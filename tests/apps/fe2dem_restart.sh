@@ -2,8 +2,9 @@
 # Checkpoint and restart (issue "FE2 coupling", 4): a run restarted from its step-2 checkpoint writes
 # the history.csv and newton.csv of the uninterrupted run (every column but those measured by the
 # clock, bitwise on the same number of ranks), for von Mises plasticity and for DEM RVEs; on another
-# number of ranks the difference is printed and bounded; bad checkpoints are named and exit 1; RVE
-# states moved between ranks by the load balancing change no answer either.
+# number of ranks the difference is printed and bounded; bad checkpoints, and DEM parameters that
+# differ from the checkpoint's, are named and exit 1; RVE states moved between ranks by the load
+# balancing change no answer either.
 # usage: fe2dem_restart.sh FE2DEM MPIEXEC PRM_DIR
 set -u
 here=$(cd "$(dirname "$0")" && pwd)
@@ -125,6 +126,26 @@ python3 compare.py dem/history.csv dem2/history.csv exact "DEM RVEs, 2 ranks:" |
 cmp -s dem/newton.csv dem2/newton.csv || fail "DEM newton.csv differs after a restart"
 "$fe2dem" dem1.prm --restart dem/checkpoint-00002.h5 > dem1.log 2>&1 || fail "DEM 1-rank restart: $(tail -3 dem1.log)"
 python3 compare.py dem/history.csv dem1/history.csv 1e-3 "DEM RVEs, 2 -> 1 rank:" || fail "DEM 1-rank restart differs"
+# A prm whose DEM parameters differ from the checkpoint's RVEs is refused with them named (on 2 ranks:
+# every rank stops with the same message), and goes on with the checkpoint's values, as said in the
+# log, only with --accept-checkpoint-parameters.
+sed -e "s|$work/dem|$work/demk|" -e "s|set normal stiffness = 1e5|set normal stiffness = 2e5|" \
+    -e "s|set friction = 0.5|set friction = 0.4|" -e "s|set time step = 4.5e-6|set time step = 3e-6|" dem.prm > demk.prm
+grep -q "normal stiffness = 2e5" demk.prm || fail "the changed prm"
+"$mpiexec" -np 2 "$fe2dem" demk.prm --restart dem/checkpoint-00002.h5 > demk.log 2>&1; rc=$?
+[ $rc -eq 1 ] || fail "a restart with changed DEM parameters: exit code $rc, expected 1"
+grep -q "normal stiffness = 200000 (checkpoint: 100000)" demk.log || fail "the stiffness not named: $(cat demk.log)"
+grep -q "friction = 0.4 (checkpoint: 0.5)" demk.log || fail "the friction not named: $(cat demk.log)"
+grep -q "time step = 3e-06 (checkpoint: 4.5e-06)" demk.log || fail "the time step not named: $(cat demk.log)"
+"$mpiexec" -np 2 "$fe2dem" demk.prm --restart dem/checkpoint-00002.h5 --accept-checkpoint-parameters > demk.log 2>&1 ||
+  fail "accepted restart: $(tail -3 demk.log)"
+grep -q "the RVEs go on with the checkpoint's parameters, not the prm's: normal stiffness = 200000" demk.log ||
+  fail "the accepted differences are not in the log: $(head -20 demk.log)"
+python3 compare.py dem/history.csv demk/history.csv exact "DEM RVEs, checkpoint parameters accepted:" ||
+  fail "the accepted restart did not go on with the checkpoint's parameters"
+"$fe2dem" demk.prm --restart dem/checkpoint-00002.h5 --accept-everything > err.log 2>&1; rc=$?
+[ $rc -eq 2 ] || fail "an unknown restart option: exit code $rc, expected 2"
+
 # 4. Strongly uneven RVE cost (prm/fe2/uneven_2d.prm, reduced: 100 disks, 4 steps): the loaded
 # RVEs, all on one rank at first, are spread by measured cost; moving states changes no answer.
 sed -e "s|output/fe2/uneven_2d|$work/balanced|" -e "s|number of particles  = 400|number of particles  = 100|" \

@@ -199,7 +199,7 @@ TEST(ContactLaws, NegativeStiffnessIsRejectedByName)
   law.kn = -1.0;
   try
     {
-      law.validate();
+      validate_law_parameters<LinearSpringDashpot>(law);
       FAIL();
     }
   catch (const InputError &e)

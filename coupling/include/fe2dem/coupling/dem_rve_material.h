@@ -33,9 +33,7 @@ namespace fe2dem::coupling
     /// (no preparation work) that the checkpoint overwrites.
     bool        states_from_checkpoint = false;
 
-    std::string                             law = "linear";
-    micro::LinearSpringDashpot::Parameters  linear;
-    micro::HertzMindlin::Parameters         hertz;
+    micro::ContactLawParameters             contact_law; ///< the law and its parameters
     micro::IntegrationParameters            integration;
     micro::RveParameters                    rve;
     PoolParameters                          pool;
@@ -70,10 +68,17 @@ namespace fe2dem::coupling
 
     const micro::Rve<dim, Law> &rve() const { return rve_; }
 
+    /// The contact-law and integration parameters of the committed state that differ from those the
+    /// point was set up with (after load(): the checkpoint's against the prm's), "name = prm value
+    /// (checkpoint: value)" each; empty when none does.
+    std::string setup_differences() const;
+
   private:
     PointAnswer<dim> convert(const micro::RveResponse<dim> &r) const;
 
-    micro::Rve<dim, Law> rve_;
+    micro::Rve<dim, Law>         rve_;
+    typename Law::Parameters     setup_law_;
+    micro::IntegrationParameters setup_integration_;
     double               trial_steps_ = 0, committed_steps_ = 0;
   };
 

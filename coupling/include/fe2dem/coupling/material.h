@@ -132,6 +132,10 @@ namespace fe2dem::coupling
       (void)id;
       (void)bytes;
     }
+    /// After load_point: the parameters that the loaded states carry and that differ from the ones this
+    /// evaluator was set up with (the prm's), named with both values, for the first held point that
+    /// differs; empty when none does.
+    virtual std::string loaded_parameter_differences() const { return {}; }
 
     /// Seconds this rank spent evaluating material points since setup (0: not measured), for the
     /// per-rank work summary at the end of a run.

@@ -10,6 +10,7 @@
 //   void commit(); void rollback();
 //   Tensor4<dim> affine_tangent() const;                      // a cheap tangent without probes
 //   std::vector<char> save() const; void load(const std::vector<char> &); // moving between ranks
+//   std::string setup_differences() const;                     // optional: loaded vs set-up parameters
 //   static std::vector<std::string> diagnostic_names();
 //   void diagnostics(double *values) const;                     // of the committed state
 #pragma once
@@ -32,6 +33,14 @@
 
 namespace fe2dem::coupling
 {
+  template <class Point, class = void>
+  struct has_setup_differences : std::false_type
+  {};
+  template <class Point>
+  struct has_setup_differences<Point, std::void_t<decltype(std::declval<const Point &>().setup_differences())>>
+    : std::true_type
+  {};
+
   enum class TangentStrategy
   {
     full_newton,    ///< probe at every tangent request
@@ -466,6 +475,15 @@ namespace fe2dem::coupling
       e.has_trial = false;
       e.seconds     = 0;
       e.cpu_seconds = 0;
+    }
+
+    std::string loaded_parameter_differences() const override
+    {
+      if constexpr (has_setup_differences<Point>::value)
+        for (const auto &e : owned_)
+          if (const std::string d = e.point.setup_differences(); !d.empty())
+            return d;
+      return {};
     }
 
     /// The point's own bytes (Point::save) in a state save_point returned, and the committed stress.

@@ -29,6 +29,8 @@ namespace fe2dem::macro
     std::string  history_header;
     std::vector<std::string>                    history_rows, newton_rows;
     std::vector<std::pair<double, std::string>> pvd_records;
+    /// read: MaterialEvaluator::loaded_parameter_differences() of the first rank that has any
+    std::string parameter_differences;
 
     // Active cells: this rank's when writing, every cell of the file when read.
     unsigned int               values_per_cell = 0;      ///< displacement dofs of a cell, in its local order

@@ -43,12 +43,27 @@ namespace fe2dem::macro
     double                   exact_l2_norm = -1;             ///< |u_exact|_L2, to make the error relative
   };
 
+  /// Where a run continues from (fe2dem case.prm --restart FILE [--accept-checkpoint-parameters]).
+  struct Restart
+  {
+    std::string file; ///< empty: a run from the start
+    /// DEM RVE states whose contact-law or integration parameters differ from the prm's: refused
+    /// (naming them) unless this is set; then they go on with the checkpoint's, and the log says which.
+    bool accept_checkpoint_parameters = false;
+
+    Restart() = default;
+    Restart(std::string checkpoint, bool accept = false)
+      : file(std::move(checkpoint))
+      , accept_checkpoint_parameters(accept)
+    {}
+  };
+
   /// Runs the loading of the prm on `communicator` (collective). Throws micro::InputError for bad
   /// input found while setting up (an unknown boundary id, an unparsable expression, an unreadable
   /// mesh or checkpoint). A step that cannot be completed ends the run with summary.completed = false,
-  /// the message, and the last converged state written out. With `restart_file` (a checkpoint of
+  /// the message, and the last converged state written out. With `restart.file` (a checkpoint of
   /// the same mesh and material, written with any number of ranks) the run continues from its step.
   template <int dim>
   RunSummary run_quasistatic(const Parameters &parameters, coupling::MaterialEvaluator<dim> &material,
-                             MPI_Comm communicator, const std::string &restart_file = {});
+                             MPI_Comm communicator, const Restart &restart = {});
 } // namespace fe2dem::macro

@@ -1,15 +1,34 @@
-// What a contact law sees and returns. A law is a struct with a name, uses_effective_radius, a Parameters aggregate
-// (validate + prm declare/parse), a History<dim> (trivially copyable, one per contact row) and
-//   template <int dim, class Features> static ContactForce<dim> compute(geometry, parameters, history, moment, dt,
-//                                                                       energy)
-// The rolling-resistance moment is kept by the system beside the history, only when rolling resistance is on
-// (a dummy otherwise): a scene without it streams no moment per contact.
-// The kernel in dem_system.cc loops over the contacts and calls it (DESIGN.md, "micro/").
+// The contract of a contact law, and the parts laws compose. A law is a struct (laws/*.h) that defines
+//   name                      the prm selection name ("linear"), also stored in state files
+//   prm_subsection            the subsection of its parameters ("Linear")
+//   uses_effective_radius     compute() reads g.r_eff (else the kernel leaves it 0: no division)
+//   Parameters                trivially copyable (state files store its bytes), with the members
+//                             friction (mu; preparations set it), damping_ratio (normal dashpot beta;
+//                             the critical time step reads it) and rolling (RollingResistance)
+//   parameter_entries()       one ParameterEntry per prm entry: name, default, documentation, the
+//                             member and its allowed range; declaration, parsing and validation follow
+//   History<dim>              plain data, one per contact row (all bytes zero: a new contact)
+//   reverse(history)          the history seen with i and j exchanged (a row may flip on re-sorting)
+//   has_tangential(p), has_rolling(p)    the scene's features (the kernel is compiled for each)
+//   elastic_normal_force(p, r_eff, overlap)   f_n without the dashpot (unbalanced-force ratio)
+//   normal_stiffness(p, r_eff, overlap)       d f_n / d overlap (time step, affine tangent)
+//   tangential_stiffness(p, r_eff, overlap)   d f_t / d tangential displacement while sticking
+//   compute<dim, Features>(geometry, p, history, moment, dt, dissipation)   the force on j
+//   elastic_energy<dim>(p, history, moment, overlap, r_eff)                  stored energy
+// check_contact_law<Law>() static_asserts all of it; a row in contact_laws.h registers the law. The
+// rolling-resistance moment is kept by the system beside the history, only when rolling resistance is
+// on (a dummy otherwise): a scene without it streams no moment per contact. The kernel in
+// dem_system.cc loops over the contacts and calls compute() (DESIGN.md, "micro/").
 #pragma once
 
 #include <fe2dem/micro/types.h>
 
 #include <cmath>
+#include <cstring>
+#include <string>
+#include <type_traits>
+#include <utility>
+#include <vector>
 
 namespace fe2dem::micro
 {
@@ -277,4 +296,118 @@ namespace fe2dem::micro
         }
     }
   };
+  /// The history of a new contact: all bytes zero.
+  template <class History>
+  History zero_history()
+  {
+    History h;
+    std::memset(static_cast<void *>(&h), 0, sizeof(History));
+    return h;
+  }
+
+  /// One prm entry of a law's parameters: declared with its default and documentation, parsed into
+  /// the member that field() names, validated against valid() (InputError naming it and `allowed`).
+  template <class P>
+  struct ParameterEntry
+  {
+    const char *name;
+    const char *default_value;
+    const char *documentation;
+    double &(*field)(P &);
+    const double &(*value)(const P &);
+    bool (*valid)(double);
+    const char *allowed;
+
+    /// field: a generic lambda [](auto &p) -> auto & { return p.member; }
+    template <class Field>
+    ParameterEntry(const char *name_, const char *default_, const char *documentation_, Field f,
+                   bool (*valid_)(double), const char *allowed_)
+      : name(name_), default_value(default_), documentation(documentation_), field(f), value(f), valid(valid_),
+        allowed(allowed_)
+    {}
+  };
+
+  /// Ranges for ParameterEntry::valid.
+  namespace allowed
+  {
+    inline bool positive(double x) { return x > 0.0; }
+    inline bool non_negative(double x) { return x >= 0.0; }
+    inline bool damping_ratio(double x) { return x >= 0.0 && x < 1.0; }
+  } // namespace allowed
+
+  /// The entries of RollingResistance, for a law whose Parameters has a member `rolling`.
+  template <class P>
+  void append_rolling_entries(std::vector<ParameterEntry<P>> &entries)
+  {
+    entries.push_back({"rolling friction", "0", "Rolling-resistance coefficient mu_r (0: off)",
+                       [](auto &p) -> auto & { return p.rolling.mu_r; }, allowed::non_negative, ">= 0"});
+    entries.push_back({"rolling stiffness", "0", "Rolling stiffness k_r in N m/rad (0: 2.25 k_n mu_r^2 R*^2, Ai et al. 2011)",
+                       [](auto &p) -> auto & { return p.rolling.stiffness; }, allowed::non_negative,
+                       ">= 0 (0: Ai et al. 2011 estimate)"});
+  }
+
+  /// Throws InputError naming the first entry of Law's parameters out of its range.
+  template <class Law>
+  void validate_law_parameters(const typename Law::Parameters &p)
+  {
+    for (const auto &e : Law::parameter_entries())
+      require(e.valid(e.value(p)), e.name, e.value(p), e.allowed);
+  }
+
+  /// Compile-time check of the contract at the head of this file (called where the registry is read).
+  template <class Law>
+  constexpr bool check_contact_law()
+  {
+    using P = typename Law::Parameters;
+    static_assert(std::is_same_v<std::decay_t<decltype(Law::name)>, const char *>, "a law needs a name");
+    static_assert(std::is_same_v<std::decay_t<decltype(Law::prm_subsection)>, const char *>,
+                  "a law needs prm_subsection");
+    static_assert(std::is_same_v<std::decay_t<decltype(Law::uses_effective_radius)>, bool>,
+                  "a law says whether compute() reads r_eff");
+    static_assert(std::is_trivially_copyable_v<P>, "Parameters are stored as bytes in state files");
+    static_assert(std::is_same_v<decltype(P::friction), double>, "Parameters::friction (mu) is read by preparations");
+    static_assert(std::is_same_v<decltype(P::damping_ratio), double>,
+                  "Parameters::damping_ratio is read by the critical time step");
+    static_assert(std::is_same_v<decltype(P::rolling), RollingResistance>, "Parameters::rolling");
+    static_assert(std::is_same_v<decltype(Law::parameter_entries()), std::vector<ParameterEntry<P>>>,
+                  "parameter_entries() lists the prm entries");
+    // plain data of doubles and Eigen vectors (not trivially copyable to the compiler, but stored, merged
+    // and compared as bytes per contact row)
+    static_assert(std::is_trivially_destructible_v<typename Law::template History<2>> &&
+                    std::is_standard_layout_v<typename Law::template History<2>> &&
+                    std::is_trivially_destructible_v<typename Law::template History<3>> &&
+                    std::is_standard_layout_v<typename Law::template History<3>>,
+                  "History<dim> is a plain aggregate of numbers (stored per contact row)");
+    static_assert(std::is_same_v<decltype(Law::template reverse<2>(std::declval<typename Law::template History<2> &>())), void>,
+                  "reverse(History<2> &)");
+    static_assert(std::is_same_v<decltype(Law::template reverse<3>(std::declval<typename Law::template History<3> &>())), void>,
+                  "reverse(History<3> &)");
+    static_assert(std::is_same_v<decltype(Law::has_tangential(std::declval<const P &>())), bool>, "has_tangential(p)");
+    static_assert(std::is_same_v<decltype(Law::has_rolling(std::declval<const P &>())), bool>, "has_rolling(p)");
+    static_assert(std::is_same_v<decltype(Law::elastic_normal_force(std::declval<const P &>(), 1.0, 1.0)), double>,
+                  "elastic_normal_force(p, r_eff, overlap)");
+    static_assert(std::is_same_v<decltype(Law::normal_stiffness(std::declval<const P &>(), 1.0, 1.0)), double>,
+                  "normal_stiffness(p, r_eff, overlap)");
+    static_assert(std::is_same_v<decltype(Law::tangential_stiffness(std::declval<const P &>(), 1.0, 1.0)), double>,
+                  "tangential_stiffness(p, r_eff, overlap)");
+    using F = Features<true, true, true, false>;
+    static_assert(std::is_same_v<decltype(Law::template compute<2, F>(
+                                   std::declval<const ContactGeometry<2> &>(), std::declval<const P &>(),
+                                   std::declval<typename Law::template History<2> &>(), std::declval<Rot<2> &>(), 1.0,
+                                   std::declval<ContactDissipation *>())),
+                                 ContactForce<2>>,
+                  "compute<dim, Features>(geometry, p, history, moment, dt, dissipation)");
+    static_assert(std::is_same_v<decltype(Law::template compute<3, F>(
+                                   std::declval<const ContactGeometry<3> &>(), std::declval<const P &>(),
+                                   std::declval<typename Law::template History<3> &>(), std::declval<Rot<3> &>(), 1.0,
+                                   std::declval<ContactDissipation *>())),
+                                 ContactForce<3>>,
+                  "compute<3, Features>");
+    static_assert(std::is_same_v<decltype(Law::template elastic_energy<3>(
+                                   std::declval<const P &>(), std::declval<const typename Law::template History<3> &>(),
+                                   std::declval<const Rot<3> &>(), 1.0, 1.0)),
+                                 double>,
+                  "elastic_energy<dim>(p, history, moment, overlap, r_eff)");
+    return true;
+  }
 } // namespace fe2dem::micro

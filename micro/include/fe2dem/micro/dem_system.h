@@ -37,6 +37,10 @@ namespace fe2dem::micro
     void        parse(dealii::ParameterHandler &prm);
   };
 
+  /// The entries in which two sets differ, "name = a (label: b)" each (as law_parameter_differences).
+  std::string integration_parameter_differences(const IntegrationParameters &a, const IntegrationParameters &b,
+                                                const std::string &label);
+
   /// Homogenized state of the RVE (lecture week 7; Thornton, Géotechnique 50 (2000) 43 for Z_m).
   template <int dim>
   struct Diagnostics
@@ -299,9 +303,9 @@ namespace fe2dem::micro
     bool          energy_started_ = false;
   };
 
-  /// Calls MACRO(dim, Law) for every instantiated system: dim 2 and 3 times every law of ContactLaws.
-#define FE2DEM_FOR_EACH_SYSTEM(MACRO)                                                                              \
-  MACRO(2, LinearSpringDashpot) MACRO(3, LinearSpringDashpot) MACRO(2, HertzMindlin) MACRO(3, HertzMindlin)
+  /// Calls MACRO(dim, Law) for every instantiated system: dim 2 and 3 times every row of FE2DEM_CONTACT_LAWS.
+#define FE2DEM_SYSTEM_IN_BOTH_DIMENSIONS(Law, MACRO) MACRO(2, Law) MACRO(3, Law)
+#define FE2DEM_FOR_EACH_SYSTEM(MACRO) FE2DEM_CONTACT_LAWS(FE2DEM_SYSTEM_IN_BOTH_DIMENSIONS, MACRO)
 
   /// H(t) = exp(L t) H0: the cell path of a constant velocity gradient, evaluated, never accumulated.
   template <int dim>

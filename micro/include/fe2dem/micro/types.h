@@ -6,6 +6,8 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <stdexcept>
 #include <string>
 
@@ -82,6 +84,19 @@ namespace fe2dem::micro
   public:
     using std::runtime_error::runtime_error;
   };
+
+  /// x in the fewest of 15, 16 or 17 significant digits that read back as x (for messages naming values).
+  inline std::string round_trip_string(double x)
+  {
+    char buffer[32];
+    for (int digits = 15; digits <= 17; ++digits)
+      {
+        std::snprintf(buffer, sizeof buffer, "%.*g", digits, x);
+        if (std::strtod(buffer, nullptr) == x)
+          break;
+      }
+    return buffer;
+  }
 
   /// Throws InputError naming the parameter, its value and what is allowed.
   void require(bool condition, const std::string &parameter, double value, const std::string &allowed);
