@@ -257,7 +257,7 @@ namespace fe2dem::micro
     /// Packed per-particle line read by the force pass and updated by the integration: one whole cache
     /// line each (64 bytes in 3D).
     /// Without the alignment every other line was split in two (the vector is 16-byte aligned): the
-    /// 64000-sphere shear ran 7 % slower (micro/README.md).
+    /// 64000-sphere shear ran 7 % slower (doc/results/2026-12-dem-engine-step.md).
     struct alignas(64) Body
     {
       double x[dim], radius, v[dim], inv_mass;

@@ -50,7 +50,7 @@ namespace fe2dem::micro
   /// Condens. Matter 22 (2010) 033101). A granular gas whose stress is that of a few collisions: seen on
   /// prm/rve/dilatant_path_2d.prm once the packing comes apart (Z 0.01-0.025 with Z_m = 0), and on a
   /// 100-disk packing opened by 1 % (a chain of three left: Z_m = 2). On that path Z_m stays above 3 until
-  /// the collapse (coupling/README.md). Z_m counts only the particles with two contacts or more, so a
+  /// the collapse (doc/results/2026-12-biaxial-band.md). Z_m counts only the particles with two contacts or more, so a
   /// gas with one small rigid cluster passes it: a band point of prm/fe2/biaxial_2d.prm (4 x 8) was
   /// committed with 8 contacts, Z_m = 3.0 and p = 4e-4 Pa. A load-bearing network holds most of the
   /// particles (rattlers are some 10-20 % of a jammed frictional packing: 87 % of the 400 disks were in
