@@ -33,6 +33,7 @@ target_include_directories(fe2dem_dealii SYSTEM INTERFACE ${DEAL_II_INCLUDE_DIRS
 target_compile_definitions(fe2dem_dealii INTERFACE ${DEAL_II_USER_DEFINITIONS} ${DEAL_II_USER_DEFINITIONS_RELEASE})
 target_link_libraries(fe2dem_dealii INTERFACE ${DEAL_II_LIBRARIES_RELEASE} MPI::MPI_CXX)
 
+add_subdirectory(base)
 add_subdirectory(micro)
 add_subdirectory(coupling)
 add_subdirectory(macro)

@@ -6,7 +6,7 @@
 #include <fe2dem/coupling/material_parameters.h>
 #include <fe2dem/macro/parameters.h>
 #include <fe2dem/macro/quasistatic_solver.h>
-#include <fe2dem/micro/types.h>
+#include <fe2dem/base/errors.h>
 
 #include <deal.II/base/mpi.h>
 #include <deal.II/base/parameter_handler.h>
@@ -23,7 +23,9 @@ namespace
   template <int dim>
   int run(const macro::Parameters &p, MPI_Comm comm, bool root, const macro::Restart &restart)
   {
-    auto       material = p.material.create<dim>();
+    // a restart loads every state from the checkpoint: no RVE preparation to throw away
+    auto material = p.material.create<dim>(comm, restart.file.empty() ? coupling::PointStates::prepared
+                                                                      : coupling::PointStates::from_checkpoint);
     const auto summary  = macro::run_quasistatic<dim>(p, *material, comm, restart);
     if (root && !summary.checkpoint.empty())
       std::printf("fe2dem: checkpoint of step %u in %s (continue with --restart)\n", summary.last_step,
@@ -54,7 +56,7 @@ namespace
     try
       {
         if (!std::ifstream(path))
-          throw micro::InputError(std::string("cannot open the parameter file '") + path + "'");
+          throw base::InputError(std::string("cannot open the parameter file '") + path + "'");
         prm.parse_input(path);
         macro::Parameters p;
         p.parse(prm);
@@ -115,13 +117,12 @@ int main(int argc, char **argv)
   try
     {
       if (!std::ifstream(argv[1]))
-        throw micro::InputError(std::string("cannot open the parameter file '") + argv[1] + "'");
+        throw base::InputError(std::string("cannot open the parameter file '") + argv[1] + "'");
       if (!restart.file.empty() && !std::ifstream(restart.file))
-        throw micro::InputError("--restart: cannot open the checkpoint file '" + restart.file + "'");
+        throw base::InputError("--restart: cannot open the checkpoint file '" + restart.file + "'");
       prm.parse_input(argv[1]);
       macro::Parameters p;
       p.parse(prm);
-      p.material.dem.states_from_checkpoint = !restart.file.empty(); // no RVE preparation to throw away
       return p.dimension == 2 ? run<2>(p, comm, root, restart) : run<3>(p, comm, root, restart);
     }
   catch (const dealii::ExceptionBase &e)
@@ -132,7 +133,7 @@ int main(int argc, char **argv)
         std::fprintf(stderr, "fe2dem: error in the parameter file %s:\n%s\n", argv[1], info.str().c_str());
       return 1;
     }
-  catch (const micro::InputError &e)
+  catch (const base::InputError &e)
     {
       if (root)
         std::fprintf(stderr, "fe2dem: error in %s: %s\n", argv[1], e.what());

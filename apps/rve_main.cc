@@ -10,7 +10,7 @@
 #include <fe2dem/micro/rve.h>
 #include <fe2dem/coupling/dem_rve_material.h>
 #include <fe2dem/coupling/point_pool.h>
-#include <fe2dem/macro/checkpoint.h>
+#include <fe2dem/coupling/checkpoint.h>
 
 #include <deal.II/base/parameter_handler.h>
 #include <deal.II/base/utilities.h>
@@ -248,7 +248,7 @@ namespace
   template <int dim, class Law>
   void start_from_checkpoint(const RunParameters &rp, DemSystem<dim, Law> &rve)
   {
-    const auto point = fe2dem::macro::read_point_state(rp.checkpoint, rp.material_point);
+    const auto point = fe2dem::coupling::read_point_state(rp.checkpoint, rp.material_point);
     const std::string where = "material point (cell " + std::to_string(rp.material_point.cell) + ", q " +
                               std::to_string(rp.material_point.q) + ") of " + rp.checkpoint;
     if (point.dimension != dim)

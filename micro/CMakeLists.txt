@@ -5,14 +5,13 @@ add_library(fe2dem_micro
   src/dem_system.cc
   src/packing.cc
   src/contact_laws.cc
-  src/output.cc
   src/packing_file.cc
   src/mixed_loading.cc
   src/rve.cc
   src/strain_path.cc
   src/particle_output.cc)
 target_include_directories(fe2dem_micro PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(fe2dem_micro PUBLIC Eigen3::Eigen fe2dem_flags)
+target_link_libraries(fe2dem_micro PUBLIC fe2dem_base Eigen3::Eigen fe2dem_flags)
 # the force pass takes square roots in SIMD lanes: no errno to set (GCC keeps sqrt scalar otherwise); the
 # contact law runs in SIMD lanes over a chunk's contacts: no floating-point traps assumed, so that GCC may
 # compute both sides of a select (it keeps branches otherwise). Neither changes a computed value.

@@ -14,12 +14,12 @@ target_link_libraries(fe2dem-test-micro PRIVATE fe2dem_micro fe2dem_micro_state 
 gtest_discover_tests(fe2dem-test-micro DISCOVERY_MODE PRE_TEST)
 
 add_executable(fe2dem-test-coupling coupling/test_analytic_materials.cc coupling/test_fd_tangent.cc)
-target_link_libraries(fe2dem-test-coupling PRIVATE fe2dem_materials GTest::gtest GTest::gtest_main)
+target_link_libraries(fe2dem-test-coupling PRIVATE fe2dem_coupling GTest::gtest GTest::gtest_main)
 gtest_discover_tests(fe2dem-test-coupling DISCOVERY_MODE PRE_TEST)
 
 # The pool of material points over MPI, at 1 rank through gtest and at 2 ranks.
 add_executable(fe2dem-test-pool coupling/test_point_pool.cc)
-target_link_libraries(fe2dem-test-pool PRIVATE fe2dem_materials MPI::MPI_CXX GTest::gtest)
+target_link_libraries(fe2dem-test-pool PRIVATE fe2dem_coupling MPI::MPI_CXX GTest::gtest)
 gtest_discover_tests(fe2dem-test-pool DISCOVERY_MODE PRE_TEST)
 add_test(NAME pool.mpi2 COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${MPIEXEC_PREFLAGS}
          $<TARGET_FILE:fe2dem-test-pool> ${MPIEXEC_POSTFLAGS})

@@ -11,8 +11,8 @@
 
 namespace fe2dem::coupling
 {
-  using micro::InputError;
-  using micro::require;
+  using base::InputError;
+  using base::require;
 
   namespace
   {

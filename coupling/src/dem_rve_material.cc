@@ -174,7 +174,8 @@ namespace fe2dem::coupling
     }
 
     template <int dim, class Law>
-    Rve<dim, Law> prepare(const DemRveParameters &p, const typename Law::Parameters &law, std::uint64_t seed)
+    Rve<dim, Law> prepare(const DemRveParameters &p, const typename Law::Parameters &law, std::uint64_t seed,
+                          PointStates states)
     {
       IntegrationParameters ip = p.integration;
       Packing<dim>          packing;
@@ -190,7 +191,7 @@ namespace fe2dem::coupling
       compaction_law.friction                 = p.compaction_friction;
       ip.local_damping                        = p.compaction_damping;
       DemSystem<dim, Law> system(packing.cell, packing.x, packing.radius, compaction_law, ip);
-      if (p.packing == "generate" && !p.states_from_checkpoint)
+      if (p.packing == "generate" && states == PointStates::prepared)
         {
           CompactionParameters cp;
           cp.target_pressure = p.preparation_pressure;
@@ -210,19 +211,19 @@ namespace fe2dem::coupling
 
     template <int dim, class Law>
     std::unique_ptr<MaterialEvaluator<dim>> make_pool(const DemRveParameters &p, const typename Law::Parameters &law,
-                                                      MPI_Comm comm)
+                                                      MPI_Comm comm, PointStates states)
     {
       // Prepared packings, shared by the points that use the same seed.
       auto cache = std::make_shared<std::map<std::uint64_t, Rve<dim, Law>>>();
-      auto get   = [p, law, cache](std::uint64_t seed) -> const Rve<dim, Law> & {
+      auto get   = [p, law, cache, states](std::uint64_t seed) -> const Rve<dim, Law> & {
         auto it = cache->find(seed);
         if (it == cache->end())
-          it = cache->emplace(seed, prepare<dim, Law>(p, law, seed)).first;
+          it = cache->emplace(seed, prepare<dim, Law>(p, law, seed, states)).first;
         return it->second;
       };
       if (p.initialisation == "one packing" || p.packing == "file")
         get(p.seed); // every rank prepares it now, so that bad input stops every rank at once
-      auto factory = [p, law, get](const MaterialPointId &id) {
+      auto factory = [p, law, get, states](const MaterialPointId &id) {
         std::uint64_t seed = p.seed;
         if (p.packing == "generate" && p.initialisation == "ensemble")
           seed = p.seed + 1000 * (mix(id.cell * 64 + id.q) % p.ensemble_size);
@@ -230,7 +231,7 @@ namespace fe2dem::coupling
           {
             // Used once: not cached, the point holds the only copy.
             seed = p.seed + 1000 * (1 + mix(id.cell * 64 + id.q) % 1000000007ull);
-            return DemPoint<dim, Law>(prepare<dim, Law>(p, law, seed));
+            return DemPoint<dim, Law>(prepare<dim, Law>(p, law, seed, states));
           }
         return DemPoint<dim, Law>(get(seed));
       };
@@ -242,11 +243,12 @@ namespace fe2dem::coupling
   } // namespace
 
   template <int dim>
-  std::unique_ptr<MaterialEvaluator<dim>> make_dem_rve_material(const DemRveParameters &p, MPI_Comm comm)
+  std::unique_ptr<MaterialEvaluator<dim>> make_dem_rve_material(const DemRveParameters &p, MPI_Comm comm,
+                                                                PointStates states)
   {
     p.rve.validate();
     return with_contact_law(p.contact_law, [&](auto law, const auto &parameters) {
-      return make_pool<dim, decltype(law)>(p, parameters, comm);
+      return make_pool<dim, decltype(law)>(p, parameters, comm, states);
     });
   }
 
@@ -266,6 +268,6 @@ namespace fe2dem::coupling
   template double load_point_bytes<dim, Law>(const std::vector<char> &, DemSystem<dim, Law> &);
   FE2DEM_FOR_EACH_SYSTEM(FE2DEM_INSTANTIATE)
 #undef FE2DEM_INSTANTIATE
-  template std::unique_ptr<MaterialEvaluator<2>> make_dem_rve_material<2>(const DemRveParameters &, MPI_Comm);
-  template std::unique_ptr<MaterialEvaluator<3>> make_dem_rve_material<3>(const DemRveParameters &, MPI_Comm);
+  template std::unique_ptr<MaterialEvaluator<2>> make_dem_rve_material<2>(const DemRveParameters &, MPI_Comm, PointStates);
+  template std::unique_ptr<MaterialEvaluator<3>> make_dem_rve_material<3>(const DemRveParameters &, MPI_Comm, PointStates);
 } // namespace fe2dem::coupling

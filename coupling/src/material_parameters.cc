@@ -61,7 +61,7 @@ namespace fe2dem::coupling
         {
           std::ostringstream s;
           s << "Material/stiffness matrix: expected " << n << " rows separated by ';', got " << rows.size();
-          throw micro::InputError(s.str());
+          throw base::InputError(s.str());
         }
       Eigen::MatrixXd m(n, n);
       for (int i = 0; i < n; ++i)
@@ -71,7 +71,7 @@ namespace fe2dem::coupling
             {
               std::ostringstream s;
               s << "Material/stiffness matrix: row " << i + 1 << " has " << entries.size() << " entries, expected " << n;
-              throw micro::InputError(s.str());
+              throw base::InputError(s.str());
             }
           for (int j = 0; j < n; ++j)
             {
@@ -81,7 +81,7 @@ namespace fe2dem::coupling
                 }
               catch (...)
                 {
-                  throw micro::InputError("Material/stiffness matrix: '" + entries[j] + "' is not a number");
+                  throw base::InputError("Material/stiffness matrix: '" + entries[j] + "' is not a number");
                 }
             }
         }
@@ -182,21 +182,21 @@ namespace fe2dem::coupling
     pool.probe_size = prm.get_double("probe size");
     pool.rebalance_every = prm.get_integer("rebalance every");
     pool.tangent_floor   = prm.get_double("tangent eigenvalue floor");
-    micro::require(r_max >= r_min && r_min > 0, "Material/DEM RVE/maximum radius", r_max, ">= the minimum radius > 0");
-    micro::require(preparation_pressure > 0, "Material/DEM RVE/preparation pressure", preparation_pressure, "> 0 Pa");
-    micro::require(pool.probe_size > 0 && pool.probe_size < 0.01, "Material/DEM RVE/probe size", pool.probe_size, "in (0, 0.01)");
+    base::require(r_max >= r_min && r_min > 0, "Material/DEM RVE/maximum radius", r_max, ">= the minimum radius > 0");
+    base::require(preparation_pressure > 0, "Material/DEM RVE/preparation pressure", preparation_pressure, "> 0 Pa");
+    base::require(pool.probe_size > 0 && pool.probe_size < 0.01, "Material/DEM RVE/probe size", pool.probe_size, "in (0, 0.01)");
     if (packing == "file" && packing_file.empty())
-      throw micro::InputError("Material/DEM RVE/packing file: a file is needed for packing = file");
+      throw base::InputError("Material/DEM RVE/packing file: a file is needed for packing = file");
     rve.validate();
   }
 
   template <int dim>
-  std::unique_ptr<MaterialEvaluator<dim>> MaterialParameters::create(MPI_Comm comm) const
+  std::unique_ptr<MaterialEvaluator<dim>> MaterialParameters::create(MPI_Comm comm, PointStates states) const
   {
     try
       {
         if (model == "dem rve")
-          return make_dem_rve_material<dim>(dem, comm);
+          return make_dem_rve_material<dim>(dem, comm, states);
         if (model == "linear elastic")
           return std::make_unique<LinearElasticMaterial<dim>>(isotropic_voigt_stiffness<dim>(youngs_modulus, poisson_ratio));
         if (model == "anisotropic elastic")
@@ -205,14 +205,14 @@ namespace fe2dem::coupling
           return std::make_unique<VonMisesMaterial<dim>>(
             VonMisesParameters{youngs_modulus, poisson_ratio, yield_stress, hardening_modulus});
       }
-    catch (const micro::InputError &e)
+    catch (const base::InputError &e)
       {
         const std::string what = e.what();
-        throw micro::InputError(what.rfind("Material", 0) == 0 ? what : "Material (" + model + "): " + what);
+        throw base::InputError(what.rfind("Material", 0) == 0 ? what : "Material (" + model + "): " + what);
       }
-    throw micro::InputError("Material/model: unknown model '" + model + "'");
+    throw base::InputError("Material/model: unknown model '" + model + "'");
   }
 
-  template std::unique_ptr<MaterialEvaluator<2>> MaterialParameters::create<2>(MPI_Comm) const;
-  template std::unique_ptr<MaterialEvaluator<3>> MaterialParameters::create<3>(MPI_Comm) const;
+  template std::unique_ptr<MaterialEvaluator<2>> MaterialParameters::create<2>(MPI_Comm, PointStates) const;
+  template std::unique_ptr<MaterialEvaluator<3>> MaterialParameters::create<3>(MPI_Comm, PointStates) const;
 } // namespace fe2dem::coupling

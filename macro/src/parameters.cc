@@ -1,5 +1,5 @@
 #include <fe2dem/macro/parameters.h>
-#include <fe2dem/micro/types.h>
+#include <fe2dem/base/errors.h>
 
 #include <deal.II/base/parameter_handler.h>
 #include <deal.II/base/utilities.h>
@@ -10,8 +10,8 @@ namespace fe2dem::macro
 {
   using dealii::ParameterHandler;
   namespace Patterns = dealii::Patterns;
-  using micro::InputError;
-  using micro::require;
+  using base::InputError;
+  using base::require;
 
   namespace
   {

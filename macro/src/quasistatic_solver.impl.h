@@ -2,10 +2,10 @@
 // the two slow deal.II translation units build in parallel).
 #pragma once
 
-#include <fe2dem/macro/checkpoint.h>
+#include <fe2dem/coupling/checkpoint.h>
 #include <fe2dem/macro/quasistatic_solver.h>
-#include <fe2dem/micro/output.h>
-#include <fe2dem/micro/types.h>
+#include <fe2dem/base/files.h>
+#include <fe2dem/base/errors.h>
 
 #include <deal.II/base/conditional_ostream.h>
 #include <deal.II/base/function_parser.h>
@@ -52,7 +52,8 @@ namespace fe2dem::macro
   namespace internal
   {
     using namespace dealii;
-    using micro::InputError;
+    using base::InputError;
+    using coupling::CheckpointData;
     using coupling::MaterialPointId;
     using coupling::MaterialRequest;
     using coupling::MaterialResponse;
@@ -1057,11 +1058,11 @@ namespace fe2dem::macro
       h << history_header << '\n';
       for (const auto &r : history_rows)
         h << r << '\n';
-      micro::write_file_atomically(prm.output.folder + "/history.csv", h.str());
+      base::write_file_atomically(prm.output.folder + "/history.csv", h.str());
       n << "step,cutback,iteration,residual,relative_residual,correction_norm,line_search,material_not_converged\n";
       for (const auto &r : newton_rows)
         n << r << '\n';
-      micro::write_file_atomically(prm.output.folder + "/newton.csv", n.str());
+      base::write_file_atomically(prm.output.folder + "/newton.csv", n.str());
     }
 
     template <int dim>
@@ -1071,7 +1072,7 @@ namespace fe2dem::macro
         return;
       std::ostringstream pvd;
       DataOutBase::write_pvd_record(pvd, pvd_records);
-      micro::write_file_atomically(prm.output.folder + "/solution.pvd", pvd.str());
+      base::write_file_atomically(prm.output.folder + "/solution.pvd", pvd.str());
     }
 
     template <int dim>
@@ -1107,7 +1108,7 @@ namespace fe2dem::macro
                 d.cell_coordinates.push_back(cell->vertex(v)[c]);
           }
       const std::string path = prm.output.folder + "/checkpoint-" + Utilities::int_to_string(step, 5) + ".h5";
-      write_checkpoint<dim>(comm, path, d, material);
+      coupling::write_checkpoint<dim>(comm, path, d, material);
       if (std::find(checkpoints_written.begin(), checkpoints_written.end(), path) == checkpoints_written.end())
         checkpoints_written.push_back(path);
       while (prm.output.checkpoints_kept > 0 && checkpoints_written.size() > prm.output.checkpoints_kept)
@@ -1124,7 +1125,7 @@ namespace fe2dem::macro
     void QuasistaticSolver<dim>::restore(const Restart &restart, unsigned int &step, double &time, double &step_size)
     {
       const std::string   &path  = restart.file;
-      const CheckpointData d     = read_checkpoint<dim>(comm, path, material);
+      const CheckpointData d     = coupling::read_checkpoint<dim>(comm, path, material);
       const std::string    where = "--restart " + path + ": ";
       if (!d.parameter_differences.empty() && !restart.accept_checkpoint_parameters)
         throw InputError(where + "the prm's DEM RVE parameters differ from those the checkpoint's RVEs carry: " +
@@ -1257,7 +1258,7 @@ namespace fe2dem::macro
       {
         std::ostringstream vtu;
         data_out.write_vtu(vtu);
-        micro::write_file_atomically(prm.output.folder + "/" + piece(rank), vtu.str());
+        base::write_file_atomically(prm.output.folder + "/" + piece(rank), vtu.str());
       }
       MPI_Barrier(comm);
       if (rank == 0)
@@ -1267,7 +1268,7 @@ namespace fe2dem::macro
             pieces.push_back(piece(r));
           std::ostringstream pvtu;
           data_out.write_pvtu_record(pvtu, pieces);
-          micro::write_file_atomically(prm.output.folder + "/" + base + ".pvtu", pvtu.str());
+          base::write_file_atomically(prm.output.folder + "/" + base + ".pvtu", pvtu.str());
         }
       // Every rank keeps the records: they go into the checkpoints.
       pvd_records.emplace_back(time, base + ".pvtu");
@@ -1322,7 +1323,7 @@ namespace fe2dem::macro
       RunSummary summary;
       const auto &tp = prm.time;
       if (Utilities::MPI::this_mpi_process(comm) == 0)
-        micro::create_directories(prm.output.folder);
+        base::create_directories(prm.output.folder);
       MPI_Barrier(comm);
       {
         TimerOutput::Scope scope(timer, "setup");

@@ -5,15 +5,6 @@
 
 namespace fe2dem::micro
 {
-  void require(bool condition, const std::string &parameter, double value, const std::string &allowed)
-  {
-    if (condition)
-      return;
-    std::ostringstream msg;
-    msg << "invalid value " << value << " for parameter '" << parameter << "': allowed " << allowed;
-    throw InputError(msg.str());
-  }
-
   template <int dim>
   void PeriodicCell<dim>::reset_reference(const Mat<dim> &reference_matrix)
   {

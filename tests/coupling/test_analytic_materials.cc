@@ -97,12 +97,12 @@ TEST(LinearElastic, RejectsNonSymmetricOrIndefiniteStiffness)
 {
   Eigen::MatrixXd v = isotropic_voigt_stiffness<2>(1e9, 0.3);
   v(0, 2)           = 1e8;
-  EXPECT_THROW(LinearElasticMaterial<2>{v}, fe2dem::micro::InputError);
+  EXPECT_THROW(LinearElasticMaterial<2>{v}, fe2dem::base::InputError);
   v = -isotropic_voigt_stiffness<2>(1e9, 0.3);
-  EXPECT_THROW(LinearElasticMaterial<2>{v}, fe2dem::micro::InputError);
-  EXPECT_THROW(LinearElasticMaterial<3>{Eigen::MatrixXd::Identity(3, 3)}, fe2dem::micro::InputError);
-  EXPECT_THROW(isotropic_voigt_stiffness<3>(1e9, 0.5), fe2dem::micro::InputError);
-  EXPECT_THROW(isotropic_voigt_stiffness<3>(-1e9, 0.2), fe2dem::micro::InputError);
+  EXPECT_THROW(LinearElasticMaterial<2>{v}, fe2dem::base::InputError);
+  EXPECT_THROW(LinearElasticMaterial<3>{Eigen::MatrixXd::Identity(3, 3)}, fe2dem::base::InputError);
+  EXPECT_THROW(isotropic_voigt_stiffness<3>(1e9, 0.5), fe2dem::base::InputError);
+  EXPECT_THROW(isotropic_voigt_stiffness<3>(-1e9, 0.2), fe2dem::base::InputError);
 }
 
 class VonMises : public ::testing::Test
@@ -196,6 +196,6 @@ TEST_F(VonMises, RollbackForgetsTheTrialAndCommitKeepsIt)
 
 TEST_F(VonMises, RejectsBadParameters)
 {
-  EXPECT_THROW(VonMisesMaterial<3>(VonMisesParameters{200e9, 0.3, -1, 0}), fe2dem::micro::InputError);
-  EXPECT_THROW(VonMisesMaterial<3>(VonMisesParameters{200e9, 0.3, 1e6, -1}), fe2dem::micro::InputError);
+  EXPECT_THROW(VonMisesMaterial<3>(VonMisesParameters{200e9, 0.3, -1, 0}), fe2dem::base::InputError);
+  EXPECT_THROW(VonMisesMaterial<3>(VonMisesParameters{200e9, 0.3, 1e6, -1}), fe2dem::base::InputError);
 }

@@ -79,7 +79,7 @@ namespace
     p.discretization.mean_dilatation   = mean_dilatation;
     p.linear_solver.type               = linear_solver;
     p.linear_solver.relative_tolerance = 1e-14;
-    auto       material = p.material.create<dim>();
+    auto       material = p.material.create<dim>(MPI_COMM_WORLD);
     const auto summary  = macro::run_quasistatic<dim>(p, *material, MPI_COMM_WORLD);
     ASSERT_TRUE(summary.completed) << summary.message;
     // Exact to round-off: the linear field is in the FE space for any (distorted) mesh of Q1/Q2.
@@ -209,7 +209,7 @@ namespace
     auto p                = parse(text);
     p.output.write_fields = false;
     p.output.print_newton = false;
-    auto material         = p.material.create<2>();
+    auto material         = p.material.create<2>(MPI_COMM_WORLD);
     return macro::run_quasistatic<2>(p, *material, MPI_COMM_WORLD);
   }
 } // namespace
@@ -294,7 +294,7 @@ namespace
     auto p = plastic_plate();
     p.output.write_fields = false;
     p.discretization.mean_dilatation = mean_dilatation;
-    auto       material   = p.material.create<2>();
+    auto       material   = p.material.create<2>(MPI_COMM_WORLD);
     const auto summary    = macro::run_quasistatic<2>(p, *material, MPI_COMM_WORLD);
     ASSERT_TRUE(summary.completed) << summary.message;
     ASSERT_EQ(summary.steps.size(), 5u);
@@ -324,7 +324,7 @@ TEST(Newton, AStrainCorrectionLimitFixedOrGrowingKeepsTheSolution)
     p.newton.maximum_strain_correction = limit;
     p.newton.strain_correction_growth  = growth;
     p.output.folder                    = output_folder(name);
-    auto material                      = p.material.create<2>();
+    auto material                      = p.material.create<2>(MPI_COMM_WORLD);
     return macro::run_quasistatic<2>(p, *material, MPI_COMM_WORLD);
   };
   const auto free_run = run_with(0, 1, "free");
@@ -405,10 +405,10 @@ TEST(Newton, RefreshingTheTangentAfterAPoorCorrectionRescuesModifiedNewton)
     p.output.folder                             = output_folder(name);
     if (!step_tangent)
       {
-        auto material = p.material.create<2>();
+        auto material = p.material.create<2>(MPI_COMM_WORLD);
         return macro::run_quasistatic<2>(p, *material, MPI_COMM_WORLD);
       }
-    StepTangent material(p.material.create<2>());
+    StepTangent material(p.material.create<2>(MPI_COMM_WORLD));
     const auto  summary = macro::run_quasistatic<2>(p, material, MPI_COMM_WORLD);
     refreshes           = material.refreshes;
     return summary;
@@ -490,7 +490,7 @@ TEST(Newton, TheLogNamesThePointThatLimitsACorrection)
   auto p                             = quiet_plastic_plate(100);
   p.newton.maximum_strain_correction = 3e-4;
   p.output.print_newton              = true;
-  auto material                      = p.material.create<2>();
+  auto material                      = p.material.create<2>(MPI_COMM_WORLD);
   const auto [run, log]              = run_logged(p, *material);
   ASSERT_TRUE(run.completed) << run.message;
   if (dealii::Utilities::MPI::this_mpi_process(MPI_COMM_WORLD) != 0)
@@ -702,7 +702,7 @@ TEST(Newton, ThePredictorCarriesTheNeumannIncrement)
                            "subsection Output\n set folder = " + output_folder("") +
                            "\n set fields = false\n set print newton iterations = false\nend\n";
   auto       p        = parse(text);
-  auto       material = p.material.create<2>();
+  auto       material = p.material.create<2>(MPI_COMM_WORLD);
   const auto summary  = macro::run_quasistatic<2>(p, *material, MPI_COMM_WORLD);
   ASSERT_TRUE(summary.completed) << summary.message;
   ASSERT_EQ(summary.steps.size(), 4u);
@@ -722,7 +722,7 @@ TEST(Newton, CutbackThenGrowthAndACleanStop)
   p.newton.maximum_iterations     = 5; // the first 0.2 steps need more: they are cut
   p.time.maximum_step             = 1;
   {
-    auto       material = p.material.create<2>();
+    auto       material = p.material.create<2>(MPI_COMM_WORLD);
     const auto summary  = macro::run_quasistatic<2>(p, *material, MPI_COMM_WORLD);
     ASSERT_TRUE(summary.completed) << summary.message;
     unsigned int cutbacks = 0;
@@ -744,7 +744,7 @@ TEST(Newton, CutbackThenGrowthAndACleanStop)
   p.time.maximum_cutbacks     = 0;
   p.newton.maximum_iterations = 2;
   p.output.folder             = output_folder("stop");
-  auto       material         = p.material.create<2>();
+  auto       material         = p.material.create<2>(MPI_COMM_WORLD);
   const auto summary          = macro::run_quasistatic<2>(p, *material, MPI_COMM_WORLD);
   EXPECT_FALSE(summary.completed);
   EXPECT_NE(summary.message.find("could not be completed"), std::string::npos) << summary.message;
@@ -757,13 +757,13 @@ TEST(BadInput, UnknownBoundaryIdAndBadExpressionsAreNamed)
 {
   std::string text = patch_prm(2, 1, output_folder(""));
   auto        p    = parse(replace(text, "set boundary id = 3", "set boundary id = 7"));
-  auto        m    = p.material.create<2>();
+  auto        m    = p.material.create<2>(MPI_COMM_WORLD);
   try
     {
       macro::run_quasistatic<2>(p, *m, MPI_COMM_WORLD);
       ADD_FAILURE() << "no error for a missing boundary id";
     }
-  catch (const micro::InputError &e)
+  catch (const base::InputError &e)
     {
       EXPECT_NE(std::string(e.what()).find("boundary id 7"), std::string::npos) << e.what();
       EXPECT_NE(std::string(e.what()).find("0, 1, 2, 3"), std::string::npos) << e.what();
@@ -775,14 +775,14 @@ TEST(BadInput, UnknownBoundaryIdAndBadExpressionsAreNamed)
       macro::run_quasistatic<2>(p, *m, MPI_COMM_WORLD);
       ADD_FAILURE() << "no error for an unbalanced parenthesis";
     }
-  catch (const micro::InputError &e)
+  catch (const base::InputError &e)
     {
       EXPECT_NE(std::string(e.what()).find("boundary id 0"), std::string::npos) << e.what();
       EXPECT_NE(std::string(e.what()).find("function"), std::string::npos) << e.what();
     }
-  EXPECT_THROW(parse(replace(text, "set initial step = 1", "set initial step = 2")), micro::InputError);
-  EXPECT_THROW(parse(replace(text, "set Poisson's ratio = 0.25", "set Poisson's ratio = 0.5")).material.create<2>(),
-               micro::InputError);
+  EXPECT_THROW(parse(replace(text, "set initial step = 1", "set initial step = 2")), base::InputError);
+  EXPECT_THROW(parse(replace(text, "set Poisson's ratio = 0.25", "set Poisson's ratio = 0.5")).material.create<2>(MPI_COMM_WORLD),
+               base::InputError);
 }
 
 int main(int argc, char **argv)

@@ -29,9 +29,6 @@ namespace fe2dem::coupling
     unsigned    seed = 1;
     double      preparation_pressure = 1e5, compaction_friction = 0, compaction_damping = 0.2;
     double      loading_damping = 0.1;
-    /// Restart: every state comes from a checkpoint, so the points start from uncompacted gases
-    /// (no preparation work) that the checkpoint overwrites.
-    bool        states_from_checkpoint = false;
 
     micro::ContactLawParameters             contact_law; ///< the law and its parameters
     micro::IntegrationParameters            integration;
@@ -88,7 +85,10 @@ namespace fe2dem::coupling
   double load_point_bytes(const std::vector<char> &bytes, micro::DemSystem<dim, Law> &system);
 
   /// Prepares the packings of the prm (all ranks prepare the same ones, deterministically) and
-  /// returns the pool. Throws micro::InputError for bad input.
+  /// returns the pool. Throws base::InputError for bad input.
   template <int dim>
-  std::unique_ptr<MaterialEvaluator<dim>> make_dem_rve_material(const DemRveParameters &parameters, MPI_Comm comm);
+  /// With PointStates::from_checkpoint (a restart) the points start from uncompacted gases (no
+  /// preparation work) that the checkpoint overwrites.
+  std::unique_ptr<MaterialEvaluator<dim>> make_dem_rve_material(const DemRveParameters &parameters, MPI_Comm comm,
+                                                                PointStates states = PointStates::prepared);
 } // namespace fe2dem::coupling

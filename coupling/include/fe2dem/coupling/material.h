@@ -28,6 +28,14 @@ namespace fe2dem::coupling
   };
 
   /// "cell c, q k": how logs and messages name a material point.
+  /// How the point states of a material begin: prepared from the prm, or loaded from a checkpoint right
+  /// after set-up (a restart), so that nothing is prepared only to be overwritten.
+  enum class PointStates
+  {
+    prepared,
+    from_checkpoint
+  };
+
   inline std::string point_name(const MaterialPointId &id)
   {
     return "cell " + std::to_string(id.cell) + ", q " + std::to_string(id.q);

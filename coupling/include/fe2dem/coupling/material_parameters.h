@@ -29,8 +29,8 @@ namespace fe2dem::coupling
     static void declare(dealii::ParameterHandler &prm);
     void        parse(dealii::ParameterHandler &prm);
 
-    /// Throws micro::InputError naming the parameter when a value is out of range.
+    /// Throws base::InputError naming the parameter when a value is out of range.
     template <int dim>
-    std::unique_ptr<MaterialEvaluator<dim>> create(MPI_Comm comm = MPI_COMM_WORLD) const;
+    std::unique_ptr<MaterialEvaluator<dim>> create(MPI_Comm comm, PointStates states = PointStates::prepared) const;
   };
 } // namespace fe2dem::coupling

@@ -225,7 +225,9 @@ namespace fe2dem::coupling
       for (std::size_t k = 0; k < requests.size(); ++k)
         {
           const int owner = owner_of(requests[k].id);
-          const std::uint32_t tangent = need_tangent ? (refresh_tangents_ ? 2u : 1u) : 0u;
+          const TangentRequest tangent = !need_tangent      ? TangentRequest::none
+                                         : refresh_tangents_ ? TangentRequest::fresh
+                                                             : TangentRequest::as_strategy_allows;
           buckets[owner].push_back(WireRequest{requests[k].id.cell, requests[k].id.q, tangent, requests[k].strain});
           origin[owner].push_back(k);
         }
@@ -506,12 +508,19 @@ namespace fe2dem::coupling
     const Point &owned_point(std::size_t k) const { return owned_[k].point; }
 
   private:
+    /// What a request asks of the tangent (sent as bytes: a 32-bit enum).
+    enum class TangentRequest : std::uint32_t
+    {
+      none,
+      as_strategy_allows, ///< the strategy's (modified Newton reuses the step's first)
+      fresh               ///< probed afresh (refresh_tangents())
+    };
     struct WireRequest
     {
-      std::uint64_t cell;
-      std::uint32_t q;
-      std::uint32_t need_tangent; ///< 0 no, 1 as the strategy allows, 2 probed afresh (refresh_tangents())
-      Tensor2<dim>  strain;
+      std::uint64_t  cell;
+      std::uint32_t  q;
+      TangentRequest need_tangent;
+      Tensor2<dim>   strain;
     };
     struct WireResponse
     {
@@ -671,11 +680,13 @@ namespace fe2dem::coupling
       set_message(w, a.message);
       if (a.status == MaterialStatus::not_converged)
         ++stats_.not_converged;
-      if (request.need_tangent && a.status != MaterialStatus::failed && parameters_.strategy == TangentStrategy::affine)
+      const bool wants_tangent = request.need_tangent != TangentRequest::none;
+      if (wants_tangent && a.status != MaterialStatus::failed && parameters_.strategy == TangentStrategy::affine)
         w.tangent = e.point.affine_tangent();
-      else if (request.need_tangent && a.status != MaterialStatus::failed)
+      else if (wants_tangent && a.status != MaterialStatus::failed)
         {
-          const bool fresh = parameters_.strategy == TangentStrategy::full_newton || request.need_tangent == 2;
+          const bool fresh =
+            parameters_.strategy == TangentStrategy::full_newton || request.need_tangent == TangentRequest::fresh;
           if (!e.tangent_valid || (fresh && !(e.tangent_strain == request.strain)))
             {
               e.tangent        = finite_difference_tangent(e, request.strain, a.stress);

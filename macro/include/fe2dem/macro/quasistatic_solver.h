@@ -58,7 +58,7 @@ namespace fe2dem::macro
     {}
   };
 
-  /// Runs the loading of the prm on `communicator` (collective). Throws micro::InputError for bad
+  /// Runs the loading of the prm on `communicator` (collective). Throws base::InputError for bad
   /// input found while setting up (an unknown boundary id, an unparsable expression, an unreadable
   /// mesh or checkpoint). A step that cannot be completed ends the run with summary.completed = false,
   /// the message, and the last converged state written out. With `restart.file` (a checkpoint of

@@ -2,12 +2,10 @@
 // (DESIGN.md, conventions).
 #pragma once
 
-#include <string>
+#include <fe2dem/base/files.h>
 
 namespace fe2dem::micro
 {
-  /// Writes content to path atomically (path.tmp, then rename); throws InputError naming the path.
-  void write_file_atomically(const std::string &path, const std::string &content);
-  /// Creates the directory and its parents; throws InputError naming the path.
-  void create_directories(const std::string &path);
+  using base::create_directories;
+  using base::write_file_atomically;
 } // namespace fe2dem::micro

@@ -1,13 +1,13 @@
 // Small fixed-size vector algebra shared by the 2D (disk) and 3D (sphere) engine.
 #pragma once
 
+#include <fe2dem/base/errors.h>
+
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
 #include <cmath>
 #include <cstdint>
-#include <cstdio>
-#include <cstdlib>
 #include <stdexcept>
 #include <string>
 
@@ -71,33 +71,9 @@ namespace fe2dem::micro
     return std::sqrt((dim == 3 ? 1.5 : 2.0) * dev.cwiseProduct(dev).sum());
   }
 
-  /// Bad user input (a parameter out of range, an unreadable file): the message names the cause.
-  class InputError : public std::runtime_error
-  {
-  public:
-    using std::runtime_error::runtime_error;
-  };
-
-  /// A simulation that cannot go on (NaN, runaway kinetic energy, cell too thin).
-  class SimulationError : public std::runtime_error
-  {
-  public:
-    using std::runtime_error::runtime_error;
-  };
-
-  /// x in the fewest of 15, 16 or 17 significant digits that read back as x (for messages naming values).
-  inline std::string round_trip_string(double x)
-  {
-    char buffer[32];
-    for (int digits = 15; digits <= 17; ++digits)
-      {
-        std::snprintf(buffer, sizeof buffer, "%.*g", digits, x);
-        if (std::strtod(buffer, nullptr) == x)
-          break;
-      }
-    return buffer;
-  }
-
-  /// Throws InputError naming the parameter, its value and what is allowed.
-  void require(bool condition, const std::string &parameter, double value, const std::string &allowed);
+  // the errors every layer shares (base/errors.h), by their short names in micro/
+  using base::InputError;
+  using base::require;
+  using base::round_trip_string;
+  using base::SimulationError;
 } // namespace fe2dem::micro

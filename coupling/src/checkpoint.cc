@@ -1,5 +1,5 @@
-#include <fe2dem/macro/checkpoint.h>
-#include <fe2dem/micro/types.h>
+#include <fe2dem/coupling/checkpoint.h>
+#include <fe2dem/base/errors.h>
 
 #include <hdf5.h>
 
@@ -12,12 +12,11 @@
 #include <sstream>
 #include <type_traits>
 
-namespace fe2dem::macro
+namespace fe2dem::coupling
 {
   namespace
   {
-    using coupling::MaterialPointId;
-    using micro::InputError;
+    using base::InputError;
 
     template <class T>
     hid_t native_type()
@@ -267,7 +266,7 @@ namespace fe2dem::macro
 
   template <int dim>
   void write_checkpoint(MPI_Comm comm, const std::string &path, const CheckpointData &d,
-                        const coupling::MaterialEvaluator<dim> &material)
+                        const MaterialEvaluator<dim> &material)
   {
     int rank = 0;
     MPI_Comm_rank(comm, &rank);
@@ -363,7 +362,7 @@ namespace fe2dem::macro
   } // namespace
 
   template <int dim>
-  CheckpointData read_checkpoint(MPI_Comm comm, const std::string &path, coupling::MaterialEvaluator<dim> &material)
+  CheckpointData read_checkpoint(MPI_Comm comm, const std::string &path, MaterialEvaluator<dim> &material)
   {
     int readable = static_cast<bool>(std::ifstream(path)), all_readable = 0;
     MPI_Allreduce(&readable, &all_readable, 1, MPI_INT, MPI_MIN, comm);
@@ -435,7 +434,7 @@ namespace fe2dem::macro
           }
         catch (const std::exception &e)
           {
-            failure = "the state of material point (" + coupling::point_name(id) + ") cannot be loaded: " + e.what();
+            failure = "the state of material point (" + point_name(id) + ") cannot be loaded: " + e.what();
             break;
           }
       }
@@ -448,11 +447,11 @@ namespace fe2dem::macro
   }
 
   template void           write_checkpoint<2>(MPI_Comm, const std::string &, const CheckpointData &,
-                                    const coupling::MaterialEvaluator<2> &);
+                                    const MaterialEvaluator<2> &);
   template void           write_checkpoint<3>(MPI_Comm, const std::string &, const CheckpointData &,
-                                    const coupling::MaterialEvaluator<3> &);
-  template CheckpointData read_checkpoint<2>(MPI_Comm, const std::string &, coupling::MaterialEvaluator<2> &);
-  template CheckpointData read_checkpoint<3>(MPI_Comm, const std::string &, coupling::MaterialEvaluator<3> &);
+                                    const MaterialEvaluator<3> &);
+  template CheckpointData read_checkpoint<2>(MPI_Comm, const std::string &, MaterialEvaluator<2> &);
+  template CheckpointData read_checkpoint<3>(MPI_Comm, const std::string &, MaterialEvaluator<3> &);
 
   PointState read_point_state(const std::string &path, const MaterialPointId &id)
   {
@@ -468,8 +467,8 @@ namespace fe2dem::macro
     p.material             = std::string(material.begin(), material.end());
     const PointIndex index(file);
     if (!index.has(id))
-      file.fail("no material point (" + coupling::point_name(id) + ") among its " + std::to_string(index.size()) + " (cell: the key fe2dem prints in its messages)");
+      file.fail("no material point (" + point_name(id) + ") among its " + std::to_string(index.size()) + " (cell: the key fe2dem prints in its messages)");
     p.bytes = index.state_of(id);
     return p;
   }
-} // namespace fe2dem::macro
+} // namespace fe2dem::coupling

@@ -1,12 +1,12 @@
-#include <fe2dem/micro/output.h>
-#include <fe2dem/micro/types.h>
+#include <fe2dem/base/errors.h>
+#include <fe2dem/base/files.h>
 
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <system_error>
 
-namespace fe2dem::micro
+namespace fe2dem::base
 {
   void write_file_atomically(const std::string &path, const std::string &content)
   {
@@ -31,4 +31,4 @@ namespace fe2dem::micro
     if (error)
       throw InputError("cannot create the output folder '" + path + "': " + error.message());
   }
-} // namespace fe2dem::micro
+} // namespace fe2dem::base

@@ -1,7 +1,7 @@
 // Two-scale checkpoint files: one HDF5 file written by all ranks through MPI-IO (no rank gathers
 // the states), under a temporary name and then renamed. Everything is keyed by partition-independent
 // ids (cell keys, material-point ids), so a checkpoint is read back with any number of ranks.
-// No deal.II header: the solver passes plain arrays.
+// No deal.II header: the macro solver passes plain arrays, and fe2dem-rve reads one point without it.
 #pragma once
 
 #include <fe2dem/coupling/material.h>
@@ -13,7 +13,7 @@
 #include <utility>
 #include <vector>
 
-namespace fe2dem::macro
+namespace fe2dem::coupling
 {
   constexpr int checkpoint_format_version = 1;
 
@@ -42,16 +42,16 @@ namespace fe2dem::macro
   /// Collective: writes the data and the committed state of every point the material holds.
   template <int dim>
   void write_checkpoint(MPI_Comm comm, const std::string &path, const CheckpointData &local,
-                        const coupling::MaterialEvaluator<dim> &material);
+                        const MaterialEvaluator<dim> &material);
 
   /// Collective: reads the replicated data and every cell, and loads the state of every point the
-  /// (set-up) material holds on this rank. Throws micro::InputError naming the file and the cause
+  /// (set-up) material holds on this rank. Throws base::InputError naming the file and the cause
   /// (missing, not a checkpoint, another format version, dimension, material or set of points).
   template <int dim>
-  CheckpointData read_checkpoint(MPI_Comm comm, const std::string &path, coupling::MaterialEvaluator<dim> &material);
+  CheckpointData read_checkpoint(MPI_Comm comm, const std::string &path, MaterialEvaluator<dim> &material);
 
   /// One material point's committed state as the material saved it, read by one process without MPI
-  /// (fe2dem-rve starts from it). Throws micro::InputError naming the file and the cause.
+  /// (fe2dem-rve starts from it). Throws base::InputError naming the file and the cause.
   struct PointState
   {
     int               dimension = 0;
@@ -60,5 +60,5 @@ namespace fe2dem::macro
     std::string       material; ///< MaterialEvaluator::name() of the run that wrote it
     std::vector<char> bytes;
   };
-  PointState read_point_state(const std::string &path, const coupling::MaterialPointId &id);
-} // namespace fe2dem::macro
+  PointState read_point_state(const std::string &path, const MaterialPointId &id);
+} // namespace fe2dem::coupling
