@@ -1,6 +1,7 @@
 // fe2dem-rve case.prm: one periodic DEM RVE test for constitutive studies (prepare a packing, then run a
 // loading program), writing a CSV time series and the parameters used into the output folder.
 //   fe2dem-rve --print-parameters   lists every parameter with its documentation and default.
+#include <fe2dem/micro/loading_program.h>
 #include <fe2dem/micro/mixed_loading.h>
 #include <fe2dem/micro/output.h>
 #include <fe2dem/micro/particle_output.h>
@@ -39,9 +40,8 @@ namespace
     std::string checkpoint; ///< start from this FE2 material point's committed state instead
     fe2dem::coupling::MaterialPointId material_point;
     double      target_pressure = 1e5, compaction_friction = 0.0, compaction_damping = 0.2, loading_damping = 0.1;
-    std::string program = "triaxial";
-    double      confining = 1e5, rate = 1.0, target_strain = 0.1;
-    unsigned long max_steps = 1000000;
+    std::string     program = "triaxial";
+    LoadingSettings loading;
     std::vector<double> strain_tensor;
     unsigned            increments = 10;
     std::string         strain_path_file;
@@ -86,14 +86,8 @@ namespace
       prm.declare_entry("compaction local damping", "0.2", Patterns::Double(0, 0.99), "Cundall damping during compaction");
       prm.leave_subsection();
       prm.enter_subsection("Loading");
-      prm.declare_entry("program", "triaxial",
-                        Patterns::Selection(
-                          "none|isotropic compression|triaxial|simple shear|constant volume shear|strain path"),
-                        "triaxial: drained triaxial (3D) / biaxial plane strain (2D) compression along x at "
-                        "constant confinement; simple shear: gamma_xy at constant sigma_yy; constant volume "
-                        "shear: isochoric F = I + gamma e_x e_y; isotropic compression: to the confining pressure; "
-                        "strain path: the target strain tensor in increments, each driven from the committed state "
-                        "and relaxed to the quasi-static criteria (what the FE2 coupling asks of an RVE)");
+      prm.declare_entry("program", "triaxial", Patterns::Selection(loading_program_names()),
+                        loading_program_descriptions() + " (micro/loading_program.h)");
       prm.declare_entry("target strain tensor", "-0.01, 0, 0, 0.005", Patterns::List(Patterns::Double(), 4, 9),
                         "strain path: components row by row (dim x dim values, symmetric part used)");
       prm.declare_entry("increments", "10", Patterns::Integer(1), "strain path: number of increments");
@@ -160,11 +154,11 @@ namespace
       prm.leave_subsection();
       prm.enter_subsection("Loading");
       program         = prm.get("program");
-      confining       = prm.get_double("confining pressure");
-      rate            = prm.get_double("strain rate");
-      target_strain   = prm.get_double("target strain");
-      loading_damping = prm.get_double("local damping");
-      max_steps       = prm.get_integer("maximum steps");
+      loading.confining_pressure = prm.get_double("confining pressure");
+      loading.strain_rate        = prm.get_double("strain rate");
+      loading.target_strain      = prm.get_double("target strain");
+      loading_damping            = prm.get_double("local damping");
+      loading.max_steps          = prm.get_integer("maximum steps");
       strain_tensor.clear();
       for (const auto &v : dealii::Utilities::split_string_list(prm.get("target strain tensor")))
         strain_tensor.push_back(std::stod(v));
@@ -186,14 +180,18 @@ namespace
       require(r_min > 0, "minimum radius", r_min, "> 0 m");
       require(r_max >= r_min, "maximum radius", r_max, ">= the minimum radius");
       require(target_pressure > 0, "target pressure", target_pressure, "> 0 Pa");
-      const bool strain_driven = program == "triaxial" || program == "simple shear" || program == "constant volume shear";
-      if (strain_driven)
-        {
-          require(rate > 0, "strain rate", rate, "> 0 1/s for the " + program + " program");
-          require(target_strain > 0, "target strain", target_strain, "> 0 for the " + program + " program");
-        }
-      if (program == "triaxial" || program == "simple shear" || program == "isotropic compression")
-        require(confining > 0, "confining pressure", confining, "> 0 Pa for the " + program + " program");
+      with_loading_program(program, [&](auto chosen) {
+        using Program = decltype(chosen);
+        if (Program::strain_driven)
+          {
+            require(loading.strain_rate > 0, "strain rate", loading.strain_rate, "> 0 1/s for the " + program + " program");
+            require(loading.target_strain > 0, "target strain", loading.target_strain,
+                    "> 0 for the " + program + " program");
+          }
+        if (Program::confined)
+          require(loading.confining_pressure > 0, "confining pressure", loading.confining_pressure,
+                  "> 0 Pa for the " + program + " program");
+      });
     }
   };
 
@@ -376,23 +374,16 @@ namespace
 
     const double   dt = rve.time_step();
     const Mat<dim> H0 = rve.cell().matrix();
-    unsigned long  n_steps =
-      rp.program == "none" ? 0 : static_cast<unsigned long>(std::ceil(rp.target_strain / (rp.rate * dt)));
-    if (rp.program == "isotropic compression")
-      n_steps = std::min<unsigned long>(rp.max_steps, 20000);
-    n_steps = std::min(n_steps, rp.max_steps);
-    MixedLoading<dim> mixed;
-    if (rp.program == "triaxial")
-      mixed = MixedLoading<dim>::triaxial(-rp.rate, rp.confining);
-    else if (rp.program == "isotropic compression")
-      mixed = MixedLoading<dim>::isotropic(rp.confining);
-    else if (rp.program == "simple shear")
-      {
-        mixed.strain_rate(0, 1)       = rp.rate; // L = gamma_dot e_x (x) e_y
-        mixed.stress_controlled(1, 1) = true;
-        mixed.target_stress(1, 1)     = -rp.confining;
-      }
-    if (rp.program == "strain path")
+    unsigned long  n_steps = 0;
+    StepDrive<dim, Law> drive;
+    bool                increments = false;
+    with_loading_program(rp.program, [&](auto chosen) {
+      using Program = decltype(chosen);
+      n_steps       = std::min(Program::n_steps(rp.loading, dt), rp.loading.max_steps);
+      drive         = Program::template drive<dim, Law>(rp.loading, H0);
+      increments    = Program::increments;
+    });
+    if (increments) // the strain path
       {
         std::vector<Mat<dim>> targets;
         if (!rp.strain_path_file.empty())
@@ -445,7 +436,6 @@ namespace
         std::printf("done in %s: %s/rve.csv\n", format_time(elapsed()).c_str(), rp.output.c_str());
         return;
       }
-    ServoState<dim> servo;
     std::printf("loading: %s, %lu steps of %.3g s ...\n", rp.program.c_str(), n_steps, dt);
     rve.compute_forces();
     row(0);
@@ -454,14 +444,7 @@ namespace
     const double loading_start = elapsed();
     for (unsigned long k = 1; k <= n_steps; ++k)
       {
-        if (rp.program == "constant volume shear")
-          {
-            Mat<dim> F = Mat<dim>::Identity();
-            F(0, 1)    = rp.rate * dt * k; // evaluated from the path
-            rve.step(F * H0);
-          }
-        else
-          rve.advance(mixed_control_step(rve, mixed, servo));
+        rve.advance(drive(rve, k));
         if (rp.particle_files_every && (k % rp.particle_files_every == 0 || k == n_steps))
           {
             rve.compute_forces();

@@ -7,6 +7,7 @@ add_executable(fe2dem-test-micro
   micro/test_packing_file.cc
   micro/test_state_file.cc
   micro/test_mixed_loading.cc
+  micro/test_loading_program.cc
   micro/test_critical_state.cc
   micro/test_rve.cc
   micro/test_strain_path.cc)

@@ -5,13 +5,7 @@
 
 namespace fe2dem::micro
 {
-  std::string contact_law_names()
-  {
-    std::string names;
-    std::apply([&](auto... law) { ((names += (names.empty() ? "" : "|") + std::string(decltype(law)::name)), ...); },
-               ContactLaws{});
-    return names;
-  }
+  std::string contact_law_names() { return registry_names<ContactLaws>(); }
 
   std::string contact_law_name(const ContactLawParameters &parameters)
   {

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <fe2dem/micro/contact_laws.h>
+#include <fe2dem/micro/registry.h>
 
 #include <utility>
 
@@ -16,22 +17,6 @@ namespace fe2dem::micro
     static_assert(check_contact_laws(static_cast<ContactLaws *>(nullptr)));
 
     template <std::size_t k, class Visitor>
-    decltype(auto) visit_law(const std::string &name, Visitor &&visitor)
-    {
-      using Law = std::tuple_element_t<k, ContactLaws>;
-      if (name == Law::name || k + 1 == std::tuple_size_v<ContactLaws>)
-        {
-          if (name != Law::name)
-            throw InputError("unknown contact law '" + name + "': allowed " + contact_law_names());
-          return visitor(Law{});
-        }
-      if constexpr (k + 1 < std::tuple_size_v<ContactLaws>)
-        return visit_law<k + 1>(name, std::forward<Visitor>(visitor));
-      else
-        return visitor(Law{}); // unreachable
-    }
-
-    template <std::size_t k, class Visitor>
     decltype(auto) visit_parameters(const ContactLawParameters &parameters, Visitor &&visitor)
     {
       using Law = std::tuple_element_t<k, ContactLaws>;
@@ -45,7 +30,7 @@ namespace fe2dem::micro
   template <class Visitor>
   decltype(auto) with_contact_law(const std::string &name, Visitor &&visitor)
   {
-    return internal::visit_law<0>(name, std::forward<Visitor>(visitor));
+    return with_registry_row<ContactLaws>(name, "contact law", std::forward<Visitor>(visitor));
   }
 
   template <class Visitor>
