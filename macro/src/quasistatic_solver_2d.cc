@@ -1,4 +1,4 @@
-#include "quasistatic_solver.impl.h"
+#include "solver_run.impl.h"
 
 namespace fe2dem::macro
 {

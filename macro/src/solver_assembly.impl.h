@@ -1,0 +1,236 @@
+// Assembly: strain operators (B-bar option), the material batch, residual and tangent.
+// (part of quasistatic_solver.impl.h: the class is declared there)
+#pragma once
+
+#include "quasistatic_solver.impl.h"
+
+namespace fe2dem::macro
+{
+  namespace internal
+  {
+    template <int dim>
+    void to_cell_mean_dilatation(const FEValues<dim> &fe_values, std::vector<SymmetricTensor<2, dim>> &by_q)
+    {
+      double cell_volume = 0, mean = 0;
+      for (unsigned int q = 0; q < by_q.size(); ++q)
+        {
+          cell_volume += fe_values.JxW(q);
+          mean += trace(by_q[q]) * fe_values.JxW(q);
+        }
+      mean /= cell_volume;
+      for (auto &t : by_q)
+        t += ((mean - trace(t)) / dim) * unit_symmetric_tensor<dim>();
+    }
+
+    template <int dim>
+    void QuasistaticSolver<dim>::strain_operators(const FEValues<dim>                                &fe_values,
+                                                  std::vector<std::vector<SymmetricTensor<2, dim>>> &B) const
+    {
+      const FEValuesExtractors::Vector displacement(0);
+      const unsigned int               n_q = fe_values.n_quadrature_points, n_dofs = fe_values.dofs_per_cell;
+      B.resize(n_dofs);
+      for (unsigned int i = 0; i < n_dofs; ++i)
+        {
+          B[i].resize(n_q);
+          for (unsigned int q = 0; q < n_q; ++q)
+            B[i][q] = fe_values[displacement].symmetric_gradient(i, q);
+          if (prm.discretization.mean_dilatation)
+            to_cell_mean_dilatation(fe_values, B[i]);
+        }
+    }
+
+    template <int dim>
+    void QuasistaticSolver<dim>::point_strains(const FEValues<dim>                  &fe_values,
+                                               std::vector<SymmetricTensor<2, dim>> &strains) const
+    {
+      const FEValuesExtractors::Vector displacement(0);
+      fe_values[displacement].get_function_symmetric_gradients(ghosted, strains);
+      if (prm.discretization.mean_dilatation)
+        to_cell_mean_dilatation(fe_values, strains);
+    }
+
+    template <int dim>
+    typename QuasistaticSolver<dim>::Assembly
+    QuasistaticSolver<dim>::assemble(const LA &u_owned, const AffineConstraints<double> &constraints, bool with_matrix,
+                                     double time, double load_increment_from)
+    {
+      Assembly result;
+      ghosted = u_owned;
+      const FEValuesExtractors::Vector displacement(0);
+      FEValues<dim>     fe_values(mapping, fe, quadrature, update_gradients | update_JxW_values);
+      FEFaceValues<dim> fe_face(mapping, fe, face_quadrature,
+                                update_values | update_quadrature_points | update_normal_vectors | update_JxW_values);
+      const unsigned int n_q = quadrature.size(), dofs_per_cell = fe.n_dofs_per_cell();
+      std::vector<SymmetricTensor<2, dim>> strains(n_q);
+
+      {
+        TimerOutput::Scope scope(timer, "material evaluate");
+        std::size_t        k = 0;
+        for (const auto &cell : dof_handler.active_cell_iterators())
+          if (cell->is_locally_owned())
+            {
+              fe_values.reinit(cell);
+              point_strains(fe_values, strains);
+              for (unsigned int q = 0; q < n_q; ++q, ++k)
+                for (unsigned int i = 0; i < dim; ++i)
+                  for (unsigned int j = 0; j < dim; ++j)
+                    requests[k].strain[coupling::index2<dim>(i, j)] = strains[q][i][j];
+            }
+        material.evaluate(requests, with_matrix, responses);
+      }
+
+      // A failed material point (or a non-finite stress) ends the attempt on every rank.
+      std::string local_failure;
+      for (std::size_t k = 0; k < responses.size(); ++k)
+        {
+          bool finite = true;
+          for (double s : responses[k].stress)
+            finite = finite && std::isfinite(s);
+          if (responses[k].status == MaterialStatus::failed || !finite)
+            {
+              if (local_failure.empty())
+                local_failure = "material point (" + coupling::point_name(point_ids[k]) + "): " +
+                                (finite ? responses[k].message : std::string("non-finite stress"));
+            }
+          else if (responses[k].status == MaterialStatus::not_converged)
+            {
+              if (result.n_not_converged++ == 0)
+                result.first_not_converged = coupling::point_name(point_ids[k]);
+            }
+        }
+      result.n_not_converged = Utilities::MPI::sum(result.n_not_converged, comm);
+      if (result.n_not_converged > 0) // the lowest rank's first one, the same on every rank
+        for (const auto &first : Utilities::MPI::all_gather(comm, result.first_not_converged))
+          if (!first.empty())
+            {
+              result.first_not_converged = first;
+              break;
+            }
+      const auto failures = Utilities::MPI::all_gather(comm, local_failure);
+      for (const auto &f : failures)
+        if (!f.empty())
+          {
+            result.failed  = true;
+            result.failure = f;
+            return result;
+          }
+
+      TimerOutput::Scope scope(timer, "assemble");
+      if (with_matrix)
+        system_matrix = 0;
+      rhs        = 0;
+      f_internal = 0;
+      f_reaction = 0;
+      FullMatrix<double>                   cell_matrix(dofs_per_cell, dofs_per_cell);
+      Vector<double>                       cell_rhs(dofs_per_cell), cell_internal(dofs_per_cell);
+      std::vector<types::global_dof_index> dofs(dofs_per_cell);
+      std::vector<std::vector<SymmetricTensor<2, dim>>> B;
+      std::vector<SymmetricTensor<2, dim>>              c_grad(dofs_per_cell);
+      for (auto &f : neumann)
+        f.function->set_time(time);
+      std::array<double, dim * dim> stress_sum{}, strain_sum{};
+      double                        volume = 0;
+      min_stress.fill(std::numeric_limits<double>::max());
+      max_stress.fill(-std::numeric_limits<double>::max());
+      std::size_t k = 0;
+      for (const auto &cell : dof_handler.active_cell_iterators())
+        if (cell->is_locally_owned())
+          {
+            fe_values.reinit(cell);
+            cell->get_dof_indices(dofs);
+            cell_matrix   = 0;
+            cell_internal = 0;
+            cell_rhs      = 0;
+            strain_operators(fe_values, B);
+            std::array<double, dim * dim> cs{}, ce{};
+            double                        cell_volume = 0;
+            for (unsigned int q = 0; q < n_q; ++q, ++k)
+              {
+                const double                  jxw   = fe_values.JxW(q);
+                point_weights[k]                    = jxw;
+                const SymmetricTensor<2, dim> sigma = to_symmetric<dim>(responses[k].stress);
+                // Internal force f_i = int B_i : sigma, tangent K_ij = int B_i : C : B_j (step-18).
+                for (unsigned int i = 0; i < dofs_per_cell; ++i)
+                  cell_internal(i) += (B[i][q] * sigma) * jxw;
+                if (with_matrix)
+                  {
+                    const SymmetricTensor<4, dim> C = to_symmetric<dim>(responses[k].tangent);
+                    for (unsigned int j = 0; j < dofs_per_cell; ++j)
+                      c_grad[j] = C * B[j][q];
+                    for (unsigned int i = 0; i < dofs_per_cell; ++i)
+                      for (unsigned int j = 0; j < dofs_per_cell; ++j)
+                        cell_matrix(i, j) += (B[i][q] * c_grad[j]) * jxw;
+                  }
+                for (unsigned int ij = 0; ij < dim * dim; ++ij)
+                  {
+                    cs[ij] += responses[k].stress[ij] * jxw;
+                    ce[ij] += requests[k].strain[ij] * jxw;
+                    min_stress[ij] = std::min(min_stress[ij], responses[k].stress[ij]);
+                    max_stress[ij] = std::max(max_stress[ij], responses[k].stress[ij]);
+                  }
+                cell_volume += jxw;
+              }
+            for (unsigned int ij = 0; ij < dim * dim; ++ij)
+              {
+                stress_sum[ij] += cs[ij];
+                strain_sum[ij] += ce[ij];
+                cell_stress[cell->active_cell_index()][ij] = cs[ij] / cell_volume;
+                cell_strain[cell->active_cell_index()][ij] = ce[ij] / cell_volume;
+              }
+            volume += cell_volume;
+
+            for (const auto &face : cell->face_iterators())
+              if (face->at_boundary())
+                for (const auto &n : neumann)
+                  if (static_cast<int>(face->boundary_id()) == n.id)
+                    {
+                      fe_face.reinit(cell, face);
+                      Vector<double> value(n.pressure ? 1 : dim);
+                      auto traction_at = [&](unsigned int q, double t) {
+                        n.function->set_time(t);
+                        n.function->vector_value(fe_face.quadrature_point(q), value);
+                        Tensor<1, dim> traction;
+                        for (unsigned int d = 0; d < dim; ++d)
+                          traction[d] = n.pressure ? -value(0) * fe_face.normal_vector(q)[d] : value(d);
+                        return traction;
+                      };
+                      for (unsigned int q = 0; q < face_quadrature.size(); ++q)
+                        {
+                          Tensor<1, dim> traction = traction_at(q, time);
+                          if (load_increment_from >= 0)
+                            traction -= traction_at(q, load_increment_from);
+                          for (unsigned int i = 0; i < dofs_per_cell; ++i)
+                            cell_rhs(i) += fe_face[displacement].value(i, q) * traction * fe_face.JxW(q);
+                        }
+                    }
+            if (load_increment_from < 0)
+              cell_rhs -= cell_internal;
+            if (with_matrix)
+              constraints.distribute_local_to_global(cell_matrix, cell_rhs, dofs, system_matrix, rhs);
+            else
+              constraints.distribute_local_to_global(cell_rhs, dofs, rhs);
+            f_internal.add(dofs, cell_internal);
+            cell_rhs *= -1.0;
+            if (load_increment_from < 0) // a predictor's reactions are those of the next assembly
+              f_reaction.add(dofs, cell_rhs);
+          }
+      if (with_matrix)
+        system_matrix.compress(VectorOperation::add);
+      rhs.compress(VectorOperation::add);
+      f_internal.compress(VectorOperation::add);
+      f_reaction.compress(VectorOperation::add);
+
+      volume = Utilities::MPI::sum(volume, comm);
+      for (unsigned int ij = 0; ij < dim * dim; ++ij)
+        {
+          average_stress[ij] = Utilities::MPI::sum(stress_sum[ij], comm) / volume;
+          average_strain[ij] = Utilities::MPI::sum(strain_sum[ij], comm) / volume;
+          min_stress[ij]     = Utilities::MPI::min(min_stress[ij], comm);
+          max_stress[ij]     = Utilities::MPI::max(max_stress[ij], comm);
+        }
+      result.residual_norm = rhs.l2_norm();
+      return result;
+    }
+
+  } // namespace internal
+} // namespace fe2dem::macro
