@@ -133,3 +133,78 @@ TEST(TangentFloor, LeavesAWellConditionedTangentAndAZeroRatioAlone)
   EXPECT_FALSE(floor_tangent_eigenvalues<3>(copy, 0.02));
   EXPECT_EQ(copy, negative);
 }
+
+namespace
+{
+  /// A linear elastic point sigma = C : eps whose probes fail where strain(0, 0) > fail_above (an RVE
+  /// that comes apart under extension), for the probing driver alone.
+  struct LinearProbePoint
+  {
+    Tensor4<2> C{};
+    double     fail_above = 1.0;
+    Tensor4<2> affine{};
+
+    PointAnswer<2> probe(const Tensor2<2> &strain) const
+    {
+      PointAnswer<2> a;
+      for (int i = 0; i < 4; ++i)
+        for (int k = 0; k < 4; ++k)
+          a.stress[i] += C[i * 4 + k] * strain[k];
+      a.work = 10;
+      if (strain[0] > fail_above)
+        a.status = MaterialStatus::failed;
+      return a;
+    }
+    Tensor4<2> affine_tangent() const { return affine; }
+  };
+
+  LinearProbePoint isotropic_point(double lambda, double mu)
+  {
+    LinearProbePoint p;
+    for (int i = 0; i < 2; ++i)
+      for (int j = 0; j < 2; ++j)
+        for (int k = 0; k < 2; ++k)
+          for (int l = 0; l < 2; ++l)
+            p.C[index4<2>(i, j, k, l)] = lambda * (i == j) * (k == l) + mu * ((i == k) * (j == l) + (i == l) * (j == k));
+    p.affine = p.C;
+    for (double &c : p.affine)
+      c *= 2.0;
+    return p;
+  }
+} // namespace
+
+TEST(ProbedTangent, RecoversALinearTangentCountsProbesAndFallsBack)
+{
+  // Forward: dim (dim + 1) / 2 = 3 probes; central: 6, and the forward/backward difference of a linear
+  // response is round-off. A failed forward probe in xx is replaced by the backward one (one-sided, still
+  // exact); probes that fail on both sides at h, h/8 and h/64 give the affine tangent.
+  const LinearProbePoint point = isotropic_point(2e6, 1e6);
+  const Tensor2<2>       strain{1e-3, 2e-4, 2e-4, -5e-4};
+  const auto             stress = point.probe(strain).stress;
+  auto close = [](const Tensor4<2> &A, const Tensor4<2> &B) { return relative_difference<2>(A, B) < 1e-9; };
+
+  ProbeStatistics forward;
+  EXPECT_TRUE(close(probed_tangent<2>(point, strain, stress, 1e-4, FiniteDifference::forward, 0.0, forward), point.C));
+  EXPECT_EQ(forward.probes, 3);
+  EXPECT_EQ(forward.work, 30);
+  EXPECT_EQ(forward.one_sided, 0);
+
+  ProbeStatistics central;
+  EXPECT_TRUE(close(probed_tangent<2>(point, strain, stress, 1e-4, FiniteDifference::central, 0.0, central), point.C));
+  EXPECT_EQ(central.probes, 6);
+  EXPECT_LT(central.forward_backward, 1e-9);
+
+  LinearProbePoint extension_fails = point;
+  extension_fails.fail_above       = strain[0]; // every probe that extends xx fails
+  ProbeStatistics one_sided;
+  EXPECT_TRUE(close(probed_tangent<2>(extension_fails, strain, stress, 1e-4, FiniteDifference::forward, 0.0, one_sided),
+                    point.C));
+  EXPECT_EQ(one_sided.one_sided, 1);
+
+  LinearProbePoint all_fail = point;
+  all_fail.fail_above       = -1.0; // every probe fails
+  ProbeStatistics affine;
+  EXPECT_EQ(probed_tangent<2>(all_fail, strain, stress, 1e-4, FiniteDifference::forward, 0.0, affine), point.affine);
+  EXPECT_EQ(affine.probes, 6); // h, h/8, h/64 on both sides of the first direction
+  EXPECT_EQ(affine.one_sided, 1);
+}

@@ -152,4 +152,76 @@ namespace fe2dem::coupling
         }
     return true;
   }
+  /// What the probes of a step's tangents cost (work: the points' own measure, e.g. DEM steps) and found.
+  struct ProbeStatistics
+  {
+    double work = 0, probes = 0;
+    /// tangents with a failed probe: replaced by the other side, by smaller probes, or the affine tangent
+    double one_sided = 0;
+    double raised    = 0; ///< tangents whose small or negative eigenvalues were raised
+    double asymmetry = 0, forward_backward = 0; ///< the largest major asymmetry and forward/backward difference
+  };
+
+  /// The tangent of `point` at its trial strain from probes to strain +- h d_kl (above). A probe that
+  /// fails (an RVE that comes apart under the extra strain) is replaced by the one on the other side;
+  /// if both fail, by probes of h/8 and h/64; if those fail too, the tangent is the point's affine
+  /// one. The trial itself did not fail, so the step goes on: the tangent steers Newton only.
+  template <int dim, class Point>
+  Tensor4<dim> probed_tangent(const Point &point, const Tensor2<dim> &strain, const Tensor2<dim> &stress,
+                              double probe_size, FiniteDifference scheme, double tangent_floor,
+                              ProbeStatistics &stats)
+  {
+    Tensor4<dim> C{}, forward{}, backward{};
+    bool         one_sided = false;
+    auto         probe   = [&](const Tensor2<dim> &d, double sign) {
+      const auto a = point.probe(add<dim>(strain, d, sign));
+      stats.work += a.work;
+      ++stats.probes;
+      return a;
+    };
+    for (const auto &[k, l] : strain_directions<dim>())
+      {
+        int tries = 0; // probes of h, h/8, h/64
+        for (double h = probe_size; ; h /= 8, ++tries)
+          {
+            const Tensor2<dim> d    = strain_direction<dim>(k, l, h);
+            const auto         plus = probe(d, 1.0);
+            const bool central = scheme == FiniteDifference::central;
+            if (plus.status != MaterialStatus::failed && !central)
+              {
+                set_tangent_column<dim>(C, k, l, plus.stress, stress, h);
+                break;
+              }
+            const auto minus = probe(d, -1.0);
+            if (plus.status == MaterialStatus::failed && minus.status == MaterialStatus::failed)
+              {
+                one_sided = true;
+                if (tries < 2)
+                  continue;
+                ++stats.one_sided;
+                return point.affine_tangent();
+              }
+            if (plus.status == MaterialStatus::failed)
+              set_tangent_column<dim>(C, k, l, stress, minus.stress, h), one_sided = true;
+            else if (minus.status == MaterialStatus::failed)
+              set_tangent_column<dim>(C, k, l, plus.stress, stress, h), one_sided = true;
+            else
+              {
+                set_tangent_column<dim>(C, k, l, plus.stress, minus.stress, 2 * h);
+                set_tangent_column<dim>(forward, k, l, plus.stress, stress, h);
+                set_tangent_column<dim>(backward, k, l, stress, minus.stress, h);
+              }
+            break;
+          }
+      }
+    if (one_sided)
+      ++stats.one_sided;
+    stats.asymmetry = std::max(stats.asymmetry, major_asymmetry<dim>(C));
+    if (scheme == FiniteDifference::central && !one_sided)
+      stats.forward_backward = std::max(stats.forward_backward, relative_difference<dim>(forward, backward));
+    if (floor_tangent_eigenvalues<dim>(C, tangent_floor))
+      ++stats.raised;
+    return C;
+  }
+
 } // namespace fe2dem::coupling

@@ -15,7 +15,9 @@
 //   void diagnostics(double *values) const;                     // of the committed state
 #pragma once
 
+#include <fe2dem/coupling/exchange.h>
 #include <fe2dem/coupling/fd_tangent.h>
+#include <fe2dem/coupling/load_balance.h>
 #include <fe2dem/coupling/material.h>
 
 #include <mpi.h>
@@ -58,109 +60,6 @@ namespace fe2dem::coupling
     double           tangent_floor   = 0; ///< FD tangent eigenvalues raised to this fraction of the largest (0: off)
   };
 
-  /// Longest-processing-time-first assignment of points with the given costs to n ranks (Graham 1969,
-  /// SIAM J. Appl. Math. 17(2): within 4/3 of the optimal makespan), each point to the rank that
-  /// would finish it first; `slowness[r]` (default 1) scales the time rank r takes for a cost (the
-  /// uniform-machines variant, Gonzalez, Ibarra & Sahni 1977, SIAM J. Comput. 6(1)). Ties go to the
-  /// lower index, so every rank computes the same owners from the same costs.
-  inline std::vector<int> balance_by_cost(const std::vector<double> &cost, int n_ranks,
-                                          std::vector<double> slowness = {})
-  {
-    slowness.resize(n_ranks, 1.0);
-    std::vector<std::size_t> order(cost.size());
-    for (std::size_t k = 0; k < order.size(); ++k)
-      order[k] = k;
-    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return cost[a] > cost[b]; });
-    std::vector<double> load(n_ranks, 0.0);
-    std::vector<int>    owner(cost.size(), 0);
-    for (const std::size_t k : order)
-      {
-        int best = 0;
-        for (int r = 1; r < n_ranks; ++r)
-          if (load[r] + cost[k] * slowness[r] < load[best] + cost[k] * slowness[best])
-            best = r;
-        owner[k] = best;
-        load[best] += cost[k] * slowness[best];
-      }
-    return owner;
-  }
-
-  /// Improves an assignment by moves from the slowest to the fastest rank, each the single move that
-  /// most lowers the slower of the two, while one does: few points migrate when few must (the
-  /// refinement phase of the load balancers of Hendrickson & Devine 2000, Comput. Methods Appl.
-  /// Mech. Eng. 184). Deterministic: ties go to the lower index.
-  inline std::vector<int> refine_assignment(const std::vector<double> &cost, std::vector<int> owner, int n_ranks,
-                                            std::vector<double> slowness = {})
-  {
-    slowness.resize(n_ranks, 1.0);
-    // Each rank's points ordered by cost: the best move is the point whose cost is nearest to the
-    // one that equalises the two ranks, found by bisection (O(log n) a move).
-    std::vector<std::set<std::pair<double, std::size_t>>> points(n_ranks);
-    std::vector<double>                                   time(n_ranks, 0.0);
-    for (std::size_t k = 0; k < cost.size(); ++k)
-      {
-        time[owner[k]] += cost[k] * slowness[owner[k]];
-        if (cost[k] > 0)
-          points[owner[k]].insert({cost[k], k});
-      }
-    for (std::size_t move = 0; move < cost.size(); ++move)
-      {
-        const int    slow  = static_cast<int>(std::max_element(time.begin(), time.end()) - time.begin());
-        const int    fast  = static_cast<int>(std::min_element(time.begin(), time.end()) - time.begin());
-        const double ideal = (time[slow] - time[fast]) / (slowness[slow] + slowness[fast]);
-        auto makespan = [&](double c) { return std::max(time[slow] - c * slowness[slow], time[fast] + c * slowness[fast]); };
-        const auto above = points[slow].lower_bound({ideal, 0});
-        auto       best  = points[slow].end();
-        if (above != points[slow].end())
-          best = above;
-        if (above != points[slow].begin() && (best == points[slow].end() || makespan(std::prev(above)->first) <= makespan(best->first)))
-          best = std::prev(above);
-        if (best == points[slow].end() || !(makespan(best->first) < time[slow] * (1 - 1e-12)))
-          break;
-        const auto [c, k] = *best;
-        points[slow].erase(best);
-        points[fast].insert({c, k});
-        time[slow] -= c * slowness[slow];
-        time[fast] += c * slowness[fast];
-        owner[k] = fast;
-      }
-    return owner;
-  }
-
-  namespace detail
-  {
-    /// Sends buckets[r] to rank r and returns what every rank sent here, in rank order, with the
-    /// number of items from each rank. Collective.
-    template <typename T>
-    std::vector<T> exchange(MPI_Comm comm, const std::vector<std::vector<T>> &buckets, std::vector<int> &received_counts)
-    {
-      static_assert(std::is_trivially_copyable_v<T>);
-      const int n_ranks = static_cast<int>(buckets.size());
-      std::vector<int> send_bytes(n_ranks), recv_bytes(n_ranks), send_offsets(n_ranks), recv_offsets(n_ranks);
-      std::vector<char> send;
-      for (int r = 0; r < n_ranks; ++r)
-        {
-          send_offsets[r] = static_cast<int>(send.size());
-          send_bytes[r]   = static_cast<int>(buckets[r].size() * sizeof(T));
-          const char *p   = reinterpret_cast<const char *>(buckets[r].data());
-          send.insert(send.end(), p, p + send_bytes[r]);
-        }
-      MPI_Alltoall(send_bytes.data(), 1, MPI_INT, recv_bytes.data(), 1, MPI_INT, comm);
-      int total = 0;
-      for (int r = 0; r < n_ranks; ++r)
-        {
-          recv_offsets[r] = total;
-          total += recv_bytes[r];
-        }
-      std::vector<T> received(total / sizeof(T));
-      MPI_Alltoallv(send.data(), send_bytes.data(), send_offsets.data(), MPI_BYTE, received.data(), recv_bytes.data(),
-                    recv_offsets.data(), MPI_BYTE, comm);
-      received_counts.resize(n_ranks);
-      for (int r = 0; r < n_ranks; ++r)
-        received_counts[r] = recv_bytes[r] / static_cast<int>(sizeof(T));
-      return received;
-    }
-  } // namespace detail
 
   template <int dim, class Point>
   class PointPool : public MaterialEvaluator<dim>
@@ -320,29 +219,18 @@ namespace fe2dem::coupling
       for (const auto &c : costs_in)
         cost[c.index] = c.seconds;
       // From the current owners (few moves), unless a fresh assignment is clearly better.
-      const double current = predicted_imbalance(cost, owner_, slowness);
+      const double current = predicted_imbalance(cost, owner_, slowness, n_ranks_);
       auto         next    = refine_assignment(cost, owner_, n_ranks_, slowness);
       const auto   fresh   = balance_by_cost(cost, n_ranks_, slowness);
-      if (predicted_imbalance(cost, fresh, slowness) < predicted_imbalance(cost, next, slowness) - 0.5 * tolerance)
+      if (predicted_imbalance(cost, fresh, slowness, n_ranks_) < predicted_imbalance(cost, next, slowness, n_ranks_) - 0.5 * tolerance)
         next = fresh;
-      if (current <= 1 + tolerance || predicted_imbalance(cost, next, slowness) >= current)
+      if (current <= 1 + tolerance || predicted_imbalance(cost, next, slowness, n_ranks_) >= current)
         {
           for (auto &e : owned_)
             e.seconds = e.cpu_seconds = 0;
           return;
         }
       reassign(next);
-    }
-
-    /// Slowest rank over the mean of the times `owner` gives the ranks for points of the given costs.
-    double predicted_imbalance(const std::vector<double> &cost, const std::vector<int> &owner,
-                               const std::vector<double> &slowness) const
-    {
-      std::vector<double> load(n_ranks_, 0.0);
-      for (std::size_t k = 0; k < cost.size(); ++k)
-        load[owner[k]] += cost[k] * slowness[owner[k]];
-      const double total = std::accumulate(load.begin(), load.end(), 0.0);
-      return total > 0 ? *std::max_element(load.begin(), load.end()) * n_ranks_ / total : 1.0;
     }
 
     /// Seconds this rank spent on its points (evaluations and probes) since setup.
@@ -541,13 +429,10 @@ namespace fe2dem::coupling
       double           cpu_seconds = 0; ///< its CPU time in the same time
       double           cost    = 0; ///< smoothed own cost per rebalance interval (0: none yet)
     };
-    struct Statistics
+    struct Statistics : ProbeStatistics // work: of the evaluations and the probes
     {
-      double work = 0, seconds = 0, asymmetry = 0, forward_backward = 0, evaluations = 0, probes = 0, not_converged = 0;
-      /// tangents with a failed probe: replaced by the other side, by smaller probes, or the affine tangent
-      double one_sided = 0;
-      double migrated  = 0; ///< points sent to another rank by rebalance()
-      double raised    = 0; ///< FD tangents whose small or negative eigenvalues were raised
+      double seconds = 0, evaluations = 0, not_converged = 0;
+      double migrated = 0; ///< points sent to another rank by rebalance()
     };
 
     struct MoveHeader
@@ -689,7 +574,8 @@ namespace fe2dem::coupling
             parameters_.strategy == TangentStrategy::full_newton || request.need_tangent == TangentRequest::fresh;
           if (!e.tangent_valid || (fresh && !(e.tangent_strain == request.strain)))
             {
-              e.tangent        = finite_difference_tangent(e, request.strain, a.stress);
+              e.tangent = probed_tangent<dim>(e.point, request.strain, a.stress, parameters_.probe_size,
+                                              parameters_.scheme, parameters_.tangent_floor, stats_);
               e.tangent_valid  = true;
               e.tangent_strain = request.strain;
             }
@@ -701,65 +587,6 @@ namespace fe2dem::coupling
       stats_.seconds += seconds;
       work_seconds_ += seconds;
       return w;
-    }
-
-    /// Probes from the converged state to the trial strain +- h d_kl (see fd_tangent.h). A probe that
-    /// fails (an RVE that comes apart under the extra strain) is replaced by the one on the other side;
-    /// if both fail, by probes of h/8 and h/64; if those fail too, the tangent is the point's affine
-    /// one. The trial itself did not fail, so the step goes on: the tangent steers Newton only.
-    Tensor4<dim> finite_difference_tangent(Entry &e, const Tensor2<dim> &strain, const Tensor2<dim> &stress)
-    {
-      Tensor4<dim> C{}, forward{}, backward{};
-      bool         one_sided = false;
-      auto         probe   = [&](const Tensor2<dim> &d, double sign) {
-        const auto a = e.point.probe(add<dim>(strain, d, sign));
-        stats_.work += a.work;
-        ++stats_.probes;
-        return a;
-      };
-      for (const auto &[k, l] : strain_directions<dim>())
-        {
-          int tries = 0; // probes of h, h/8, h/64
-          for (double h = parameters_.probe_size; ; h /= 8, ++tries)
-            {
-              const Tensor2<dim> d    = strain_direction<dim>(k, l, h);
-              const auto         plus = probe(d, 1.0);
-              const bool central = parameters_.scheme == FiniteDifference::central;
-              if (plus.status != MaterialStatus::failed && !central)
-                {
-                  set_tangent_column<dim>(C, k, l, plus.stress, stress, h);
-                  break;
-                }
-              const auto minus = probe(d, -1.0);
-              if (plus.status == MaterialStatus::failed && minus.status == MaterialStatus::failed)
-                {
-                  one_sided = true;
-                  if (tries < 2)
-                    continue;
-                  ++stats_.one_sided;
-                  return e.point.affine_tangent();
-                }
-              if (plus.status == MaterialStatus::failed)
-                set_tangent_column<dim>(C, k, l, stress, minus.stress, h), one_sided = true;
-              else if (minus.status == MaterialStatus::failed)
-                set_tangent_column<dim>(C, k, l, plus.stress, stress, h), one_sided = true;
-              else
-                {
-                  set_tangent_column<dim>(C, k, l, plus.stress, minus.stress, 2 * h);
-                  set_tangent_column<dim>(forward, k, l, plus.stress, stress, h);
-                  set_tangent_column<dim>(backward, k, l, stress, minus.stress, h);
-                }
-              break;
-            }
-        }
-      if (one_sided)
-        ++stats_.one_sided;
-      stats_.asymmetry = std::max(stats_.asymmetry, major_asymmetry<dim>(C));
-      if (parameters_.scheme == FiniteDifference::central && !one_sided)
-        stats_.forward_backward = std::max(stats_.forward_backward, relative_difference<dim>(forward, backward));
-      if (floor_tangent_eigenvalues<dim>(C, parameters_.tangent_floor))
-        ++stats_.raised;
-      return C;
     }
 
     MPI_Comm                     comm_;
