@@ -15,7 +15,9 @@
 //   tangential_stiffness(p, r_eff, overlap)   d f_t / d tangential displacement while sticking
 //   compute<dim, Features>(geometry, p, history, moment, dt, dissipation)   the force on j
 //   elastic_energy<dim>(p, history, moment, overlap, r_eff)                  stored energy
-// check_contact_law<Law>() static_asserts all of it; a row in contact_laws.h registers the law. The
+// WithTangentialSpring gives the History, reverse and has_rolling of a law with an incremental
+// tangential spring. check_contact_law<Law>() static_asserts all of it; a row in contact_laws.h
+// registers the law. The
 // rolling-resistance moment is kept by the system beside the history, only when rolling resistance is
 // on (a dummy otherwise): a scene without it streams no moment per contact. The kernel in
 // dem_system.cc loops over the contacts and calls compute() (DESIGN.md, "micro/").
@@ -296,6 +298,29 @@ namespace fe2dem::micro
         }
     }
   };
+  /// What the laws with an incremental tangential spring share (a law inherits it): the spring's history,
+  /// its reversal, and rolling resistance switched on by its coefficient.
+  struct WithTangentialSpring
+  {
+    template <int dim>
+    struct History
+    {
+      Tangent<dim> ft; ///< tangential spring force on j
+    };
+
+    template <int dim>
+    static void reverse(History<dim> &h)
+    {
+      tangent::reverse(h.ft);
+    }
+
+    template <class P>
+    static bool has_rolling(const P &p)
+    {
+      return p.rolling.mu_r > 0.0;
+    }
+  };
+
   /// The history of a new contact: all bytes zero.
   template <class History>
   History zero_history()
@@ -304,6 +329,23 @@ namespace fe2dem::micro
     std::memset(static_cast<void *>(&h), 0, sizeof(History));
     return h;
   }
+
+  namespace parts
+  {
+    /// The rolling-resistance couple of a law whose normal stiffness is kn (none without F::rolling).
+    template <int dim, class F>
+    inline __attribute__((always_inline)) void rolling_couple(ContactForce<dim> &out, Rot<dim> &moment,
+                                                              const ContactGeometry<dim> &g,
+                                                              const RollingResistance &rolling, double kn, double dt,
+                                                              ContactDissipation *dissipation)
+    {
+      if constexpr (F::rolling)
+        {
+          rolling.apply<dim, F>(moment, g, kn, out.fn, dt, dissipation);
+          copy_components(out.couple, moment); // not Eigen's SSE copy: see scale_in_place
+        }
+    }
+  } // namespace parts
 
   /// One prm entry of a law's parameters: declared with its default and documentation, parsed into
   /// the member that field() names, validated against valid() (InputError naming it and `allowed`).

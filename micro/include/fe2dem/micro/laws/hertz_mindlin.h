@@ -14,7 +14,7 @@ namespace fe2dem::micro
   ///   f_n = 4/3 E* sqrt(R*) delta^{3/2} + c_n d(delta)/dt,  c_n = 2 beta sqrt(m* k_n(delta)),
   ///   k_n(delta) = 2 E* sqrt(R* delta),  k_t(delta) = 8 G* sqrt(R* delta),
   ///   E* = E / (2 (1 - nu^2)),  G* = E / (4 (2 - nu)(1 + nu))  (identical particles).
-  struct HertzMindlin
+  struct HertzMindlin : WithTangentialSpring
   {
     static constexpr const char *name                  = "hertz mindlin";
     static constexpr const char *prm_subsection        = "Hertz Mindlin";
@@ -50,20 +50,7 @@ namespace fe2dem::micro
       return e;
     }
 
-    template <int dim>
-    struct History
-    {
-      Tangent<dim> ft; ///< tangential spring force on j
-    };
-
-    template <int dim>
-    static void reverse(History<dim> &h)
-    {
-      tangent::reverse(h.ft);
-    }
-
     static bool   has_tangential(const Parameters &p) { return p.friction > 0.0; }
-    static bool   has_rolling(const Parameters &p) { return p.rolling.mu_r > 0.0; }
     static double normal_stiffness(const Parameters &p, double r_eff, double overlap)
     {
       return 2.0 * p.effective_modulus() * std::sqrt(r_eff * std::max(overlap, 0.0));
@@ -91,11 +78,7 @@ namespace fe2dem::micro
       if constexpr (F::tangential)
         parts::coulomb_spring<dim, F>(out, h.ft, g, vn, 8.0 * p.effective_shear_modulus() * root_a, p.friction, dt,
                                       dissipation);
-      if constexpr (F::rolling)
-        {
-          p.rolling.apply<dim, F>(moment, g, kn, out.fn, dt, dissipation);
-          copy_components(out.couple, moment); // not Eigen's SSE copy: see scale_in_place
-        }
+      parts::rolling_couple<dim, F>(out, moment, g, p.rolling, kn, dt, dissipation);
       return out;
     }
 

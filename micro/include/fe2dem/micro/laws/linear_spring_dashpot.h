@@ -14,7 +14,7 @@ namespace fe2dem::micro
   ///   f_t <- R f_t - k_t v_t dt,  |f_t| <= mu max(f_n, 0)
   /// The normal force is not clipped, so the restitution coefficient is e = exp(-pi beta / sqrt(1-beta^2))
   /// and the contact duration t_c = pi / (sqrt(k_n/m*) sqrt(1-beta^2)) (Schwager & Pöschel, PRE 78 (2008) 051304).
-  struct LinearSpringDashpot
+  struct LinearSpringDashpot : WithTangentialSpring
   {
     static constexpr const char *name                  = "linear";
     static constexpr const char *prm_subsection        = "Linear";
@@ -44,20 +44,7 @@ namespace fe2dem::micro
       return e;
     }
 
-    template <int dim>
-    struct History
-    {
-      Tangent<dim> ft; ///< tangential spring force on j
-    };
-
-    template <int dim>
-    static void reverse(History<dim> &h)
-    {
-      tangent::reverse(h.ft);
-    }
-
     static bool   has_tangential(const Parameters &p) { return p.friction > 0.0 && p.kt > 0.0; }
-    static bool   has_rolling(const Parameters &p) { return p.rolling.mu_r > 0.0; }
     static double elastic_normal_force(const Parameters &p, double, double overlap) { return p.kn * overlap; }
     static double normal_stiffness(const Parameters &p, double, double) { return p.kn; }
     static double tangential_stiffness(const Parameters &p, double, double) { return p.kt; }
@@ -70,11 +57,7 @@ namespace fe2dem::micro
       ContactForce<dim> out = parts::normal_force<dim, F>(g, p.kn * g.overlap, p.kn, p.damping_ratio, vn, dt, dissipation);
       if constexpr (F::tangential)
         parts::coulomb_spring<dim, F>(out, h.ft, g, vn, p.kt, p.friction, dt, dissipation);
-      if constexpr (F::rolling)
-        {
-          p.rolling.apply<dim, F>(moment, g, p.kn, out.fn, dt, dissipation);
-          copy_components(out.couple, moment); // not Eigen's SSE copy: see scale_in_place
-        }
+      parts::rolling_couple<dim, F>(out, moment, g, p.rolling, p.kn, dt, dissipation);
       return out;
     }
 
