@@ -10,9 +10,11 @@ using namespace fe2dem::micro;
 
 namespace
 {
+  /// A file of the running test's own (ctest runs the tests of this file in parallel processes).
   std::string write_text(const std::string &name, const std::string &text)
   {
-    const std::string path = ::testing::TempDir() + name;
+    const std::string path =
+      ::testing::TempDir() + ::testing::UnitTest::GetInstance()->current_test_info()->name() + "_" + name;
     std::ofstream(path) << text;
     return path;
   }
