@@ -15,7 +15,7 @@ target_link_libraries(fe2dem-test-micro PRIVATE fe2dem_micro fe2dem_micro_state 
 gtest_discover_tests(fe2dem-test-micro DISCOVERY_MODE PRE_TEST)
 
 add_executable(fe2dem-test-coupling coupling/test_analytic_materials.cc coupling/test_fd_tangent.cc
-  coupling/test_load_balance.cc)
+  coupling/test_load_balance.cc coupling/test_point_state_codec.cc)
 target_link_libraries(fe2dem-test-coupling PRIVATE fe2dem_coupling GTest::gtest GTest::gtest_main)
 gtest_discover_tests(fe2dem-test-coupling DISCOVERY_MODE PRE_TEST)
 

@@ -18,6 +18,7 @@
 #include <fe2dem/coupling/exchange.h>
 #include <fe2dem/coupling/fd_tangent.h>
 #include <fe2dem/coupling/load_balance.h>
+#include <fe2dem/coupling/point_state_codec.h>
 #include <fe2dem/coupling/material.h>
 
 #include <mpi.h>
@@ -261,9 +262,9 @@ namespace fe2dem::coupling
       const auto incoming = detail::exchange(comm_, outgoing, counts);
       for (std::size_t at = 0; at < incoming.size();)
         {
-          const MaterialPointId id = packed_id(incoming, at);
-          Entry                 e{id, factory_(id), false, false, {}, {}, {}, {}, {}, {}, 0.0};
-          at = unpack(incoming, at, e);
+          const auto record = decode_point_state<dim>(incoming, at, &at);
+          Entry      e{record.id, factory_(record.id), false, false, {}, {}, {}, {}, {}, {}, 0.0};
+          unpack(record, e);
           kept.push_back(std::move(e));
         }
       std::sort(kept.begin(), kept.end(), [](const Entry &a, const Entry &b) { return a.id < b.id; });
@@ -357,11 +358,14 @@ namespace fe2dem::coupling
 
     void load_point(const MaterialPointId &id, const std::vector<char> &bytes) override
     {
-      Entry &e = entry(id);
-      if (bytes.size() < sizeof(MoveHeader) || !(packed_id(bytes, 0) == id))
+      Entry      &e    = entry(id);
+      std::size_t end  = 0;
+      const auto  record = decode_point_state<dim>(bytes, 0, &end);
+      if (!(record.id == id))
         throw std::runtime_error("a saved material point state belongs to another point");
-      if (unpack(bytes, 0, e) != bytes.size())
+      if (end != bytes.size())
         throw std::runtime_error("a saved material point state has trailing data (from another build?)");
+      unpack(record, e);
       e.has_trial = false;
       e.seconds     = 0;
       e.cpu_seconds = 0;
@@ -379,15 +383,13 @@ namespace fe2dem::coupling
     /// The point's own bytes (Point::save) in a state save_point returned, and the committed stress.
     static std::vector<char> point_bytes(const std::vector<char> &saved, Tensor2<dim> *committed_stress = nullptr)
     {
-      MoveHeader h;
-      if (saved.size() < sizeof h)
-        throw std::runtime_error("a saved material point state ends early (corrupt?)");
-      std::memcpy(&h, saved.data(), sizeof h);
-      if (sizeof h + h.size != saved.size())
+      std::size_t end    = 0;
+      auto        record = decode_point_state<dim>(saved, 0, &end);
+      if (end != saved.size())
         throw std::runtime_error("a saved material point state has the wrong size (corrupt, or from another build?)");
       if (committed_stress)
-        *committed_stress = h.stress;
-      return std::vector<char>(saved.begin() + sizeof h, saved.end());
+        *committed_stress = record.committed_stress;
+      return std::move(record.point_bytes);
     }
 
     std::size_t  n_owned() const { return owned_.size(); }
@@ -435,70 +437,36 @@ namespace fe2dem::coupling
       double migrated = 0; ///< points sent to another rank by rebalance()
     };
 
-    struct MoveHeader
-    {
-      std::uint64_t cell;
-      std::uint32_t q, pad;
-      std::uint64_t size;
-      Tensor2<dim>  strain, stress;
-      int           status, tangent_valid; ///< the tangent probed at the committed state travels with it
-      double        work, cost;
-      Tensor2<dim>  tangent_strain;
-      Tensor4<dim>  tangent;
-    };
-
-    /// An entry's committed state as a header and the point's bytes (moves and checkpoints).
+    /// An entry's committed state as bytes (moves and checkpoints: point_state_codec.h).
     static std::vector<char> pack(const Entry &e)
     {
-      const std::vector<char> state = e.point.save();
-      MoveHeader              h;
-      std::memset(&h, 0, sizeof h); // no uninitialised padding in files
-      h.cell   = e.id.cell;
-      h.q      = e.id.q;
-      h.size   = state.size();
-      h.strain = e.committed_strain;
-      h.stress = e.committed_answer.stress;
-      h.status = static_cast<int>(e.committed_answer.status);
-      h.work   = e.committed_answer.work;
-      h.tangent_valid  = e.tangent_valid ? 1 : 0;
-      h.tangent_strain = e.tangent_strain;
-      h.tangent        = e.tangent;
-      h.cost           = e.cost;
-      std::vector<char> bytes;
-      bytes.reserve(sizeof h + state.size());
-      const char *header = reinterpret_cast<const char *>(&h);
-      bytes.insert(bytes.end(), header, header + sizeof h);
-      bytes.insert(bytes.end(), state.begin(), state.end());
-      return bytes;
+      PointStateRecord<dim> r;
+      r.id               = e.id;
+      r.committed_strain = e.committed_strain;
+      r.committed_stress = e.committed_answer.stress;
+      r.committed_status = e.committed_answer.status;
+      r.committed_work   = e.committed_answer.work;
+      r.tangent_valid    = e.tangent_valid;
+      r.tangent_strain   = e.tangent_strain;
+      r.tangent          = e.tangent;
+      r.cost             = e.cost;
+      r.point_bytes      = e.point.save();
+      return encode_point_state<dim>(r);
     }
 
-    static MaterialPointId packed_id(const std::vector<char> &bytes, std::size_t at)
+    /// Restores the committed state of a record into e (whose point is of the same kind).
+    static void unpack(const PointStateRecord<dim> &r, Entry &e)
     {
-      MoveHeader h;
-      std::memcpy(&h, bytes.data() + at, sizeof h);
-      return MaterialPointId{h.cell, h.q};
-    }
-
-    /// Restores the committed state packed at `at` into e (whose point is of the same kind) and
-    /// returns the position after it.
-    static std::size_t unpack(const std::vector<char> &bytes, std::size_t at, Entry &e)
-    {
-      MoveHeader h;
-      std::memcpy(&h, bytes.data() + at, sizeof h);
-      at += sizeof h;
-      if (at + h.size > bytes.size())
-        throw std::runtime_error("a material point state ends early (corrupt?)");
-      e.point.load(std::vector<char>(bytes.begin() + at, bytes.begin() + at + h.size));
-      e.committed_strain        = h.strain;
+      e.point.load(r.point_bytes);
+      e.committed_strain        = r.committed_strain;
       e.committed_answer        = PointAnswer<dim>{};
-      e.committed_answer.stress = h.stress;
-      e.committed_answer.status = static_cast<MaterialStatus>(h.status);
-      e.committed_answer.work   = h.work;
-      e.tangent_valid           = h.tangent_valid != 0;
-      e.tangent_strain          = h.tangent_strain;
-      e.tangent                 = h.tangent;
-      e.cost                    = h.cost;
-      return at + h.size;
+      e.committed_answer.stress = r.committed_stress;
+      e.committed_answer.status = r.committed_status;
+      e.committed_answer.work   = r.committed_work;
+      e.tangent_valid           = r.tangent_valid;
+      e.tangent_strain          = r.tangent_strain;
+      e.tangent                 = r.tangent;
+      e.cost                    = r.cost;
     }
 
     /// CPU time of the calling thread (POSIX CLOCK_THREAD_CPUTIME_ID): what a point costs whether or
