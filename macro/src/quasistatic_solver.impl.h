@@ -201,6 +201,8 @@ namespace fe2dem::macro
       void     restore(const Restart &restart, unsigned int &step, double &time, double &step_size);
       void     finish(RunSummary &summary);
       std::vector<double> reactions_of(int boundary_id);
+      /// The norm of v - the exact displacement at `time` (Verification/exact displacement).
+      double distance_to_exact(const LA &v, double time, VectorTools::NormType norm);
 
       const Parameters                 &prm;
       coupling::MaterialEvaluator<dim> &material;

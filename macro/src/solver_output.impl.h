@@ -9,6 +9,17 @@ namespace fe2dem::macro
   namespace internal
   {
     template <int dim>
+    double QuasistaticSolver<dim>::distance_to_exact(const LA &v, double time, VectorTools::NormType norm)
+    {
+      ghosted = v;
+      exact->set_time(time);
+      Vector<float>     cell_errors(triangulation.n_active_cells());
+      const QGauss<dim> q(fe.degree + 2);
+      VectorTools::integrate_difference(mapping, dof_handler, ghosted, *exact, cell_errors, q, norm);
+      return VectorTools::compute_global_error(triangulation, cell_errors, norm);
+    }
+
+    template <int dim>
     std::vector<double> QuasistaticSolver<dim>::reactions_of(int boundary_id)
     {
       std::vector<double> r(dim, 0.0);
@@ -54,14 +65,8 @@ namespace fe2dem::macro
         }
       if (exact)
         {
-          ghosted = u;
-          exact->set_time(record.time);
-          Vector<float> cell_errors(triangulation.n_active_cells());
-          const QGauss<dim> q(fe.degree + 2);
-          VectorTools::integrate_difference(mapping, dof_handler, ghosted, *exact, cell_errors, q, VectorTools::L2_norm);
-          const double l2 = VectorTools::compute_global_error(triangulation, cell_errors, VectorTools::L2_norm);
-          VectorTools::integrate_difference(mapping, dof_handler, ghosted, *exact, cell_errors, q, VectorTools::H1_seminorm);
-          const double h1 = VectorTools::compute_global_error(triangulation, cell_errors, VectorTools::H1_seminorm);
+          const double l2 = distance_to_exact(u, record.time, VectorTools::L2_norm);
+          const double h1 = distance_to_exact(u, record.time, VectorTools::H1_seminorm);
           header << ",error_l2,error_h1";
           row << ',' << l2 << ',' << h1;
         }
@@ -230,18 +235,9 @@ namespace fe2dem::macro
         summary.reactions[d.id] = reactions_of(d.id);
       if (exact)
         {
-          ghosted = u;
-          exact->set_time(summary.final_time);
-          Vector<float>     cell_errors(triangulation.n_active_cells());
-          const QGauss<dim> q(fe.degree + 2);
-          VectorTools::integrate_difference(mapping, dof_handler, ghosted, *exact, cell_errors, q, VectorTools::L2_norm);
-          summary.error_l2 = VectorTools::compute_global_error(triangulation, cell_errors, VectorTools::L2_norm);
-          VectorTools::integrate_difference(mapping, dof_handler, ghosted, *exact, cell_errors, q, VectorTools::H1_seminorm);
-          summary.error_h1 = VectorTools::compute_global_error(triangulation, cell_errors, VectorTools::H1_seminorm);
-          LA zero(owned, comm);
-          ghosted = zero;
-          VectorTools::integrate_difference(mapping, dof_handler, ghosted, *exact, cell_errors, q, VectorTools::L2_norm);
-          summary.exact_l2_norm = VectorTools::compute_global_error(triangulation, cell_errors, VectorTools::L2_norm);
+          summary.error_l2      = distance_to_exact(u, summary.final_time, VectorTools::L2_norm);
+          summary.error_h1      = distance_to_exact(u, summary.final_time, VectorTools::H1_seminorm);
+          summary.exact_l2_norm = distance_to_exact(LA(owned, comm), summary.final_time, VectorTools::L2_norm);
         }
     }
 
