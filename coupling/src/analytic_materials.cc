@@ -121,7 +121,7 @@ namespace fe2dem::coupling
   }
 
   template <int dim>
-  VonMisesMaterial<dim>::VonMisesMaterial(const VonMisesParameters &p)
+  VonMisesModel<dim>::VonMisesModel(const VonMisesParameters &p)
     : parameters_(p)
   {
     p.validate();
@@ -130,25 +130,7 @@ namespace fe2dem::coupling
   }
 
   template <int dim>
-  void VonMisesMaterial<dim>::setup(const std::vector<MaterialPointId> &local_points)
-  {
-    points_.clear();
-    points_.reserve(local_points.size());
-    for (const auto &id : local_points)
-      points_.emplace(id, Point{});
-  }
-
-  template <int dim>
-  const typename VonMisesMaterial<dim>::Point &VonMisesMaterial<dim>::point(const MaterialPointId &id) const
-  {
-    const auto it = points_.find(id);
-    if (it == points_.end())
-      throw std::logic_error("von mises material: a point that was not set up was requested");
-    return it->second;
-  }
-
-  template <int dim>
-  typename VonMisesMaterial<dim>::State VonMisesMaterial<dim>::update(const State &committed, const Eigen::Matrix3d &strain,
+  typename VonMisesModel<dim>::State VonMisesModel<dim>::update(const State &committed, const Eigen::Matrix3d &strain,
                                                                       Eigen::Matrix3d &stress, Tensor4<3> *tangent) const
   {
     // Simo & Hughes (1998) Box 3.2: elastic predictor, radial return onto f = |s| - sqrt(2/3) K(alpha),
@@ -197,7 +179,7 @@ namespace fe2dem::coupling
   }
 
   template <int dim>
-  typename VonMisesMaterial<dim>::State VonMisesMaterial<dim>::update(const State &committed, const Tensor2<dim> &strain,
+  typename VonMisesModel<dim>::State VonMisesModel<dim>::update(const State &committed, const Tensor2<dim> &strain,
                                                                       Tensor2<dim> &stress, Tensor4<dim> *tangent) const
   {
     Tensor4<3>      tangent3;
@@ -216,100 +198,12 @@ namespace fe2dem::coupling
     return next;
   }
 
-  template <int dim>
-  void VonMisesMaterial<dim>::evaluate(const std::vector<MaterialRequest<dim>> &requests, bool need_tangent,
-                                       std::vector<MaterialResponse<dim>> &responses)
-  {
-    responses.resize(requests.size());
-    for (std::size_t p = 0; p < requests.size(); ++p)
-      {
-        auto it = points_.find(requests[p].id);
-        if (it == points_.end())
-          throw std::logic_error("von mises material: a point that was not set up was requested");
-        auto &r          = responses[p];
-        it->second.trial = update(it->second.committed, requests[p].strain, r.stress, need_tangent ? &r.tangent : nullptr);
-        r.status         = MaterialStatus::converged;
-        r.message.clear();
-      }
-  }
-
-  template <int dim>
-  void VonMisesMaterial<dim>::commit()
-  {
-    for (auto &[id, p] : points_)
-      p.committed = p.trial;
-  }
-
-  template <int dim>
-  void VonMisesMaterial<dim>::rollback()
-  {
-    for (auto &[id, p] : points_)
-      p.trial = p.committed;
-  }
-
-  template <int dim>
-  std::vector<std::string> VonMisesMaterial<dim>::diagnostic_names() const
-  {
-    return {"equivalent_plastic_strain", "von_mises_stress"};
-  }
-
-  template <int dim>
-  void VonMisesMaterial<dim>::diagnostics(const std::vector<MaterialPointId> &ids, std::vector<double> &values) const
-  {
-    values.resize(2 * ids.size());
-    for (std::size_t p = 0; p < ids.size(); ++p)
-      {
-        const State &s    = point(ids[p]).committed;
-        values[2 * p]     = s.equivalent_plastic_strain;
-        values[2 * p + 1] = s.von_mises_stress;
-      }
-  }
-
-  template <int dim>
-  std::vector<MaterialPointId> VonMisesMaterial<dim>::held_points() const
-  {
-    std::vector<MaterialPointId> ids;
-    for (const auto &[id, p] : points_)
-      ids.push_back(id);
-    std::sort(ids.begin(), ids.end());
-    return ids;
-  }
-
-  template <int dim>
-  std::vector<char> VonMisesMaterial<dim>::save_point(const MaterialPointId &id) const
-  {
-    const State          &s = point(id).committed;
-    std::array<double, 11> v;
-    std::copy(s.plastic_strain.data(), s.plastic_strain.data() + 9, v.begin());
-    v[9]             = s.equivalent_plastic_strain;
-    v[10]            = s.von_mises_stress;
-    const char *b    = reinterpret_cast<const char *>(v.data());
-    return std::vector<char>(b, b + sizeof v);
-  }
-
-  template <int dim>
-  void VonMisesMaterial<dim>::load_point(const MaterialPointId &id, const std::vector<char> &bytes)
-  {
-    const auto it = points_.find(id);
-    if (it == points_.end())
-      throw std::logic_error("von mises material: loading a point that was not set up");
-    std::array<double, 11> v;
-    if (bytes.size() != sizeof v)
-      throw std::runtime_error("von mises material: a saved point state has the wrong size (from another build?)");
-    std::memcpy(v.data(), bytes.data(), sizeof v);
-    State &s = it->second.committed;
-    std::copy(v.begin(), v.begin() + 9, s.plastic_strain.data());
-    s.equivalent_plastic_strain = v[9];
-    s.von_mises_stress          = v[10];
-    it->second.trial            = s;
-  }
-
   template Eigen::MatrixXd isotropic_voigt_stiffness<2>(double, double);
   template Eigen::MatrixXd isotropic_voigt_stiffness<3>(double, double);
   template Tensor4<2>      tensor_from_voigt<2>(const Eigen::MatrixXd &);
   template Tensor4<3>      tensor_from_voigt<3>(const Eigen::MatrixXd &);
   template class LinearElasticMaterial<2>;
   template class LinearElasticMaterial<3>;
-  template class VonMisesMaterial<2>;
-  template class VonMisesMaterial<3>;
+  template class VonMisesModel<2>;
+  template class VonMisesModel<3>;
 } // namespace fe2dem::coupling

@@ -14,14 +14,63 @@ namespace fe2dem::coupling
   using dealii::Patterns::Double;
   using dealii::Patterns::Selection;
 
+  namespace
+  {
+    Eigen::MatrixXd parse_matrix(const std::string &text, int n);
+
+    template <int dim>
+    std::unique_ptr<MaterialEvaluator<dim>> create_linear_elastic(const MaterialParameters &m, MPI_Comm, PointStates)
+    {
+      return std::make_unique<LinearElasticMaterial<dim>>(isotropic_voigt_stiffness<dim>(m.youngs_modulus, m.poisson_ratio));
+    }
+    template <int dim>
+    std::unique_ptr<MaterialEvaluator<dim>> create_anisotropic_elastic(const MaterialParameters &m, MPI_Comm, PointStates)
+    {
+      return std::make_unique<LinearElasticMaterial<dim>>(parse_matrix(m.stiffness_matrix, n_voigt<dim>));
+    }
+    template <int dim>
+    std::unique_ptr<MaterialEvaluator<dim>> create_von_mises(const MaterialParameters &m, MPI_Comm, PointStates)
+    {
+      return std::make_unique<VonMisesMaterial<dim>>(
+        VonMisesParameters{m.youngs_modulus, m.poisson_ratio, m.yield_stress, m.hardening_modulus});
+    }
+    template <int dim>
+    std::unique_ptr<MaterialEvaluator<dim>> create_dem_rve(const MaterialParameters &m, MPI_Comm comm, PointStates states)
+    {
+      return make_dem_rve_material<dim>(m.dem, comm, states);
+    }
+
+    /// A macro material: its name in Material/model, what it is, and its factory in 2D and 3D.
+    struct MaterialModel
+    {
+      const char *name;
+      const char *description;
+      std::unique_ptr<MaterialEvaluator<2>> (*create_2d)(const MaterialParameters &, MPI_Comm, PointStates);
+      std::unique_ptr<MaterialEvaluator<3>> (*create_3d)(const MaterialParameters &, MPI_Comm, PointStates);
+    };
+#define FE2DEM_MATERIAL_MODEL(name, description, factory) {name, description, &factory<2>, &factory<3>}
+    /// The macro materials. A new one is its class (a MaterialEvaluator, or a Point that LocalPool or
+    /// PointPool serves), its parameters in declare/parse, and one row here.
+    constexpr MaterialModel material_models[] = {
+      FE2DEM_MATERIAL_MODEL("linear elastic", "isotropic (Young's modulus, Poisson's ratio)", create_linear_elastic),
+      FE2DEM_MATERIAL_MODEL("anisotropic elastic", "the Voigt stiffness matrix below", create_anisotropic_elastic),
+      FE2DEM_MATERIAL_MODEL("von mises", "J2 plasticity with linear isotropic hardening (Simo & Hughes 1998, Box 3.2)",
+                            create_von_mises),
+      FE2DEM_MATERIAL_MODEL("dem rve", "a periodic DEM RVE at every quadrature point (subsection DEM RVE)", create_dem_rve),
+    };
+#undef FE2DEM_MATERIAL_MODEL
+  } // namespace
+
   void MaterialParameters::declare(ParameterHandler &prm)
   {
     prm.enter_subsection("Material");
-    prm.declare_entry("model", "linear elastic", Selection("linear elastic|anisotropic elastic|von mises|dem rve"),
-                      "Constitutive model at every quadrature point. 'linear elastic': isotropic (Young's modulus, "
-                      "Poisson's ratio); 'anisotropic elastic': the Voigt stiffness matrix below; 'von mises': "
-                      "J2 plasticity with linear isotropic hardening (Simo & Hughes 1998, Box 3.2); 'dem rve': a periodic DEM "
-                      "RVE at every quadrature point (subsection DEM RVE). 2D is plane strain.");
+    std::string names, documentation = "Constitutive model at every quadrature point. ";
+    for (const auto &m : material_models)
+      {
+        names += (names.empty() ? "" : "|") + std::string(m.name);
+        documentation += (&m == material_models ? "'" : "; '") + std::string(m.name) + "': " + m.description;
+      }
+    prm.declare_entry("model", "linear elastic", Selection(names), documentation + ". 2D is plane strain.");
     prm.declare_entry("Young's modulus", "1e9", Double(), "E [Pa] (linear elastic, von mises)");
     prm.declare_entry("Poisson's ratio", "0.3", Double(), "nu in (-1, 0.5) (linear elastic, von mises)");
     prm.declare_entry("stiffness matrix", "", Anything(),
@@ -195,15 +244,14 @@ namespace fe2dem::coupling
   {
     try
       {
-        if (model == "dem rve")
-          return make_dem_rve_material<dim>(dem, comm, states);
-        if (model == "linear elastic")
-          return std::make_unique<LinearElasticMaterial<dim>>(isotropic_voigt_stiffness<dim>(youngs_modulus, poisson_ratio));
-        if (model == "anisotropic elastic")
-          return std::make_unique<LinearElasticMaterial<dim>>(parse_matrix(stiffness_matrix, n_voigt<dim>));
-        if (model == "von mises")
-          return std::make_unique<VonMisesMaterial<dim>>(
-            VonMisesParameters{youngs_modulus, poisson_ratio, yield_stress, hardening_modulus});
+        for (const auto &m : material_models)
+          if (model == m.name)
+            {
+              if constexpr (dim == 2)
+                return m.create_2d(*this, comm, states);
+              else
+                return m.create_3d(*this, comm, states);
+            }
       }
     catch (const base::InputError &e)
       {

@@ -199,3 +199,54 @@ TEST_F(VonMises, RejectsBadParameters)
   EXPECT_THROW(VonMisesMaterial<3>(VonMisesParameters{200e9, 0.3, -1, 0}), fe2dem::base::InputError);
   EXPECT_THROW(VonMisesMaterial<3>(VonMisesParameters{200e9, 0.3, 1e6, -1}), fe2dem::base::InputError);
 }
+
+namespace
+{
+  /// A von Mises point that does not tell its algorithmic tangent: LocalPool has to probe it.
+  class ProbedVonMisesPoint
+  {
+  public:
+    explicit ProbedVonMisesPoint(const VonMisesModel<2> &model) : point_(model) {}
+    PointAnswer<2>  apply(const Tensor2<2> &e) { return point_.apply(e); }
+    PointAnswer<2>  probe(const Tensor2<2> &e) const { return point_.probe(e); }
+    void            commit() { point_.commit(); }
+    void            rollback() { point_.rollback(); }
+    Tensor4<2>      affine_tangent() const { return point_.affine_tangent(); }
+    std::vector<char> save() const { return point_.save(); }
+    void            load(const std::vector<char> &b) { point_.load(b); }
+    static std::vector<std::string> diagnostic_names() { return VonMisesPoint<2>::diagnostic_names(); }
+    void            diagnostics(double *v) const { point_.diagnostics(v); }
+
+  private:
+    VonMisesPoint<2> point_;
+  };
+} // namespace
+
+TEST_F(VonMises, LocalPoolProbesAPointWithoutAnAlgorithmicTangent)
+{
+  const VonMisesModel<2>               model(p);
+  LocalPool<2, ProbedVonMisesPoint>    probed("probed von mises", [&](const MaterialPointId &) { return ProbedVonMisesPoint(model); });
+  VonMisesMaterial<2>                  exact(p);
+  const std::vector<MaterialPointId>   ids{{1, 0}, {4, 2}};
+  probed.setup(ids);
+  exact.setup(ids);
+  std::vector<MaterialResponse<2>> a, b;
+  const auto strain = symmetric_strain<2>({6e-3, -2e-3, 0, 0, 0, 3e-3});
+  for (auto *m : std::initializer_list<MaterialEvaluator<2> *>{&probed, &exact})
+    m->evaluate({{ids[1], strain}}, false, a), m->commit();
+  const auto next = symmetric_strain<2>({7e-3, -2e-3, 0, 0, 0, 3.5e-3});
+  probed.evaluate({{ids[1], next}, {ids[0], next}}, true, a);
+  exact.evaluate({{ids[1], next}, {ids[0], next}}, true, b);
+  double scale = 0;
+  for (double c : b[0].tangent)
+    scale = std::max(scale, std::abs(c));
+  for (int k = 0; k < 2; ++k)
+    {
+      EXPECT_EQ(a[k].stress, b[k].stress);
+      for (std::size_t c = 0; c < a[k].tangent.size(); ++c)
+        EXPECT_NEAR(a[k].tangent[c], b[k].tangent[c], 1e-6 * scale) << "point " << k << ", entry " << c;
+    }
+  // point {4, 2} has yielded, {1, 0} has not: their tangents differ, and the probed ones say so
+  EXPECT_GT(std::abs(a[0].tangent[0] - a[1].tangent[0]), 1e-3 * scale);
+  EXPECT_THROW(probed.evaluate({{MaterialPointId{9, 9}, next}}, false, a), std::logic_error);
+}

@@ -47,7 +47,7 @@ namespace
   }
 
   template <int dim>
-  PointPool<dim, VonMisesPoint<dim>> von_mises_pool(const VonMisesMaterial<dim> &material, const PoolParameters &p)
+  PointPool<dim, VonMisesPoint<dim>> von_mises_pool(const VonMisesModel<dim> &material, const PoolParameters &p)
   {
     return PointPool<dim, VonMisesPoint<dim>>(MPI_COMM_WORLD, [&](const MaterialPointId &) { return VonMisesPoint<dim>(material); },
                                               p, "von mises (pool)");
@@ -72,7 +72,7 @@ namespace
     return -1.0;
   }
 
-  PointPool<2, VonMisesPoint<2>> von_mises_pool(const VonMisesMaterial<2> &material)
+  PointPool<2, VonMisesPoint<2>> von_mises_pool(const VonMisesModel<2> &material)
   {
     return PointPool<2, VonMisesPoint<2>>(MPI_COMM_WORLD, [&](const MaterialPointId &) { return VonMisesPoint<2>(material); },
                                           PoolParameters{}, "von mises (pool)");
@@ -90,7 +90,7 @@ namespace
   template <int dim>
   double tangent_error(FiniteDifference scheme, double h)
   {
-    VonMisesMaterial<dim> material(steel);
+    VonMisesModel<dim> material(steel);
     PoolParameters        p;
     p.scheme     = scheme;
     p.probe_size = h;
@@ -133,7 +133,7 @@ TEST(PointPool, FiniteDifferenceTangentConvergesAtTheExpectedOrder)
 
 TEST(PointPool, AnswersEqualTheDirectEvaluationAndOwnersIgnoreThePartition)
 {
-  VonMisesMaterial<2>                 material(steel);
+  VonMisesModel<2>                 material(steel);
   PointPool<2, VonMisesPoint<2>>      pool(MPI_COMM_WORLD, [&](const MaterialPointId &) { return VonMisesPoint<2>(material); },
                                            PoolParameters{}, "von mises (pool)");
   const auto ids = local_ids(5);
@@ -169,16 +169,17 @@ TEST(PointPool, AnswersEqualTheDirectEvaluationAndOwnersIgnoreThePartition)
       VonMisesPoint<2> direct(material);
       direct.apply(requests[k].strain);
       direct.commit();
-      double expected;
-      direct.diagnostics(&expected);
-      EXPECT_GT(values[k], 0.0);
-      EXPECT_EQ(values[k], expected);
+      const std::size_t   n = VonMisesPoint<2>::diagnostic_names().size();
+      std::vector<double> expected(n);
+      direct.diagnostics(expected.data());
+      EXPECT_GT(values[n * k], 0.0);
+      EXPECT_EQ(std::vector<double>(values.begin() + n * k, values.begin() + n * (k + 1)), expected);
     }
 }
 
 TEST(PointPool, ModifiedNewtonProbesOncePerStepAndStatisticsCountTheWork)
 {
-  VonMisesMaterial<3> material(steel);
+  VonMisesModel<3> material(steel);
   PoolParameters      p;
   p.strategy = TangentStrategy::modified_newton;
   p.scheme   = FiniteDifference::central;
@@ -224,7 +225,7 @@ TEST(PointPool, ModifiedNewtonProbesOncePerStepAndStatisticsCountTheWork)
 
 TEST(PointPool, RefreshedTangentsAreProbedAtTheRequestedStrainAndTheTrialIsNotEvaluatedAgain)
 {
-  VonMisesMaterial<3> material(steel);
+  VonMisesModel<3> material(steel);
   PoolParameters      p;
   p.strategy = TangentStrategy::modified_newton;
   auto       pool = von_mises_pool<3>(material, p);
@@ -266,7 +267,7 @@ TEST(PointPool, RefreshedTangentsAreProbedAtTheRequestedStrainAndTheTrialIsNotEv
 
 TEST(PointPool, MigratedPointsAnswerBitwiseAsIfTheyHadStayed)
 {
-  VonMisesMaterial<2> material(steel);
+  VonMisesModel<2> material(steel);
   auto                make = [&] { return von_mises_pool(material); };
   auto moving = make(), staying = make();
   const auto ids = local_ids(4);
@@ -337,7 +338,7 @@ namespace
 
 TEST(PointPool, SavedStatesLoadIntoAFreshPoolAndAnswerBitwise)
 {
-  VonMisesMaterial<2> material(steel);
+  VonMisesModel<2> material(steel);
   auto                make = [&] { return von_mises_pool(material); };
   auto       original = make(), restarted = make();
   const auto ids      = local_ids(4);
@@ -448,7 +449,7 @@ TEST(DemPoint, AStateMovedAsBytesContinuesBitwise)
 
 TEST(PointPool, AffineStrategyReturnsThePointsAffineTangentWithoutProbes)
 {
-  VonMisesMaterial<2> material(steel);
+  VonMisesModel<2> material(steel);
   PoolParameters      p;
   p.strategy = TangentStrategy::affine;
   PointPool<2, VonMisesPoint<2>> pool(MPI_COMM_WORLD, [&](const MaterialPointId &) { return VonMisesPoint<2>(material); }, p,
@@ -489,7 +490,7 @@ namespace
   class FragilePoint : public VonMisesPoint<dim>
   {
   public:
-    FragilePoint(const VonMisesMaterial<dim> &material, double limit) : VonMisesPoint<dim>(material), limit_(limit) {}
+    FragilePoint(const VonMisesModel<dim> &material, double limit) : VonMisesPoint<dim>(material), limit_(limit) {}
     PointAnswer<dim> apply(const Tensor2<dim> &strain)
     {
       trial_ = strain;
@@ -521,7 +522,7 @@ TEST(PointPool, ProbesFailingOnBothSidesAreRetriedSmallerThenTheTangentIsAffine)
   // Forward differences with h = 1e-3 at an elastic strain (the exact tangent is the elastic one).
   // limit 3e-4: +-h fail, +h/8 answers: 3 probes a direction. limit 0: +-h, +-h/8, +-h/64 fail in the
   // first direction and the affine (elastic) tangent is used: 6 probes. Neither fails the point.
-  VonMisesMaterial<2> material(steel);
+  VonMisesModel<2> material(steel);
   const Tensor4<2>    elastic = VonMisesPoint<2>(material).affine_tangent();
   for (const double limit : {3e-4, 0.0})
     {

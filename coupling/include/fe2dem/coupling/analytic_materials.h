@@ -4,12 +4,14 @@
 // 2D is plane strain: eps_zz = 0, the in-plane components are returned.
 #pragma once
 
+#include <fe2dem/coupling/local_pool.h>
 #include <fe2dem/coupling/material.h>
 
 #include <Eigen/Core>
 
+#include <array>
 #include <cstring>
-#include <unordered_map>
+#include <stdexcept>
 
 namespace fe2dem::coupling
 {
@@ -55,26 +57,14 @@ namespace fe2dem::coupling
   };
 
   /// Radial return with the consistent tangent: Simo & Hughes, Computational Inelasticity (1998),
-  /// Box 3.2 (return map) and eq. (3.3.9)-(3.3.10) (algorithmic tangent).
+  /// Box 3.2 (return map) and eq. (3.3.9)-(3.3.10) (algorithmic tangent). The model only: its points
+  /// (VonMisesPoint) keep the states.
   template <int dim>
-  class VonMisesMaterial : public MaterialEvaluator<dim>
+  class VonMisesModel
   {
   public:
-    explicit VonMisesMaterial(const VonMisesParameters &parameters);
-
-    std::string name() const override { return "von mises"; }
-    void        setup(const std::vector<MaterialPointId> &local_points) override;
-    void        evaluate(const std::vector<MaterialRequest<dim>> &requests, bool need_tangent,
-                         std::vector<MaterialResponse<dim>> &responses) override;
-    void        commit() override;
-    void        rollback() override;
-
-    std::vector<std::string> diagnostic_names() const override;
-    void diagnostics(const std::vector<MaterialPointId> &points, std::vector<double> &values) const override;
-
-    std::vector<MaterialPointId> held_points() const override;
-    std::vector<char>            save_point(const MaterialPointId &id) const override;
-    void                         load_point(const MaterialPointId &id, const std::vector<char> &bytes) override;
+    /// Throws InputError naming the parameter when a value is out of range.
+    explicit VonMisesModel(const VonMisesParameters &parameters);
 
     struct State
     {
@@ -83,7 +73,7 @@ namespace fe2dem::coupling
       double          von_mises_stress          = 0;
     };
 
-    /// One return map from a committed state (also used by the tests).
+    /// One return map from a committed state.
     State update(const State &committed, const Eigen::Matrix3d &strain, Eigen::Matrix3d &stress,
                  Tensor4<3> *tangent) const;
     /// The same for a dim x dim strain (plane strain in 2D), stress and tangent in dim.
@@ -92,26 +82,22 @@ namespace fe2dem::coupling
   private:
     VonMisesParameters parameters_;
     double             bulk_, shear_;
-    struct Point
-    {
-      State committed, trial;
-    };
-    std::unordered_map<MaterialPointId, Point, MaterialPointIdHash> points_;
-    const Point &point(const MaterialPointId &id) const;
   };
 
-  /// A von Mises material point as a pool Point (coupling/point_pool.h), so that the pool, its
-  /// routing and its finite-difference tangent can be checked against the algorithmic tangent.
+  /// A von Mises material point: its committed and trial states (the Point concept of
+  /// coupling/local_pool.h and coupling/point_pool.h).
   template <int dim>
   class VonMisesPoint
   {
   public:
-    explicit VonMisesPoint(const VonMisesMaterial<dim> &material) : material_(&material) {}
+    using State = typename VonMisesModel<dim>::State;
+
+    explicit VonMisesPoint(const VonMisesModel<dim> &model) : model_(model) {}
 
     PointAnswer<dim> apply(const Tensor2<dim> &strain)
     {
       PointAnswer<dim> a;
-      trial_        = material_->update(committed_, strain, a.stress, nullptr);
+      trial_        = model_.update(committed_, strain, a.stress, nullptr);
       trial_strain_ = strain;
       a.work        = 1;
       return a;
@@ -119,14 +105,14 @@ namespace fe2dem::coupling
     PointAnswer<dim> probe(const Tensor2<dim> &strain) const
     {
       PointAnswer<dim> a;
-      material_->update(committed_, strain, a.stress, nullptr);
+      model_.update(committed_, strain, a.stress, nullptr);
       a.work = 1;
       return a;
     }
     PointAnswer<dim> committed_answer() const
     {
       PointAnswer<dim> a;
-      material_->update(committed_, committed_strain_, a.stress, nullptr);
+      model_.update(committed_, committed_strain_, a.stress, nullptr);
       return a;
     }
     void commit()
@@ -134,27 +120,32 @@ namespace fe2dem::coupling
       committed_        = trial_;
       committed_strain_ = trial_strain_;
     }
-    void rollback() { trial_ = committed_; }
+    void rollback()
+    {
+      trial_        = committed_;
+      trial_strain_ = committed_strain_;
+    }
     /// The elastic stiffness (the affine tangent of this model).
     Tensor4<dim> affine_tangent() const
     {
       Tensor2<dim> s;
       Tensor4<dim> c;
-      material_->update(typename VonMisesMaterial<dim>::State{}, Tensor2<dim>{}, s, &c);
+      model_.update(State{}, Tensor2<dim>{}, s, &c);
       return c;
     }
-    /// The exact algorithmic tangent at a strain from the committed state (for the tests).
+    /// The algorithmic tangent (Simo & Hughes eq. 3.3.10) at a strain from the committed state.
     Tensor4<dim> algorithmic_tangent(const Tensor2<dim> &strain) const
     {
       Tensor2<dim> s;
       Tensor4<dim> c;
-      material_->update(committed_, strain, s, &c);
+      model_.update(committed_, strain, s, &c);
       return c;
     }
 
+    /// The committed state: plastic strain (9), equivalent plastic strain, von Mises stress, strain.
     std::vector<char> save() const
     {
-      std::array<double, 11 + dim * dim> v;
+      std::array<double, n_saved> v;
       std::copy(committed_.plastic_strain.data(), committed_.plastic_strain.data() + 9, v.begin());
       v[9]  = committed_.equivalent_plastic_strain;
       v[10] = committed_.von_mises_stress;
@@ -163,23 +154,45 @@ namespace fe2dem::coupling
       std::memcpy(b.data(), v.data(), sizeof v);
       return b;
     }
+    /// Throws std::runtime_error unless the bytes are a state save() wrote.
     void load(const std::vector<char> &b)
     {
-      std::array<double, 11 + dim * dim> v;
+      std::array<double, n_saved> v;
+      if (b.size() != sizeof v)
+        throw std::runtime_error("von mises material: a saved point state has the wrong size (from another build?)");
       std::memcpy(v.data(), b.data(), sizeof v);
       std::copy(v.begin(), v.begin() + 9, committed_.plastic_strain.data());
       committed_.equivalent_plastic_strain = v[9];
       committed_.von_mises_stress          = v[10];
       std::copy(v.begin() + 11, v.end(), committed_strain_.begin());
-      trial_ = committed_;
+      trial_        = committed_;
+      trial_strain_ = committed_strain_;
     }
 
-    static std::vector<std::string> diagnostic_names() { return {"equivalent_plastic_strain"}; }
-    void diagnostics(double *values) const { values[0] = committed_.equivalent_plastic_strain; }
+    static std::vector<std::string> diagnostic_names() { return {"equivalent_plastic_strain", "von_mises_stress"}; }
+    void                            diagnostics(double *values) const
+    {
+      values[0] = committed_.equivalent_plastic_strain;
+      values[1] = committed_.von_mises_stress;
+    }
 
   private:
-    const VonMisesMaterial<dim>             *material_;
-    typename VonMisesMaterial<dim>::State    committed_, trial_;
-    Tensor2<dim>                             committed_strain_{}, trial_strain_{};
+    static constexpr std::size_t n_saved = 11 + dim * dim;
+    VonMisesModel<dim>           model_;
+    State                        committed_, trial_;
+    Tensor2<dim>                 committed_strain_{}, trial_strain_{};
+  };
+
+  /// Von Mises points on this rank's cells, each with its algorithmic tangent.
+  template <int dim>
+  class VonMisesMaterial : public LocalPool<dim, VonMisesPoint<dim>>
+  {
+  public:
+    explicit VonMisesMaterial(const VonMisesParameters &parameters)
+      : LocalPool<dim, VonMisesPoint<dim>>("von mises",
+                                           [model = VonMisesModel<dim>(parameters)](const MaterialPointId &) {
+                                             return VonMisesPoint<dim>(model);
+                                           })
+    {}
   };
 } // namespace fe2dem::coupling

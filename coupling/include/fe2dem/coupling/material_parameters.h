@@ -18,7 +18,7 @@ namespace fe2dem::coupling
 {
   struct MaterialParameters
   {
-    std::string model = "linear elastic"; ///< linear elastic | anisotropic elastic | von mises | dem rve
+    std::string model = "linear elastic"; ///< a name of the material table (material_parameters.cc)
     double      youngs_modulus    = 1e9;
     double      poisson_ratio     = 0.3;
     std::string stiffness_matrix; ///< Voigt rows separated by ';' (anisotropic elastic)
