@@ -184,67 +184,42 @@ namespace fe2dem::micro
     forces_current_ = true;
   }
 
+  /// The force pass's view of the system and its sums, and one chunk of the Verlet rows with its
+  /// touching contacts in lanes (structure of arrays): the law's loop over them runs in SIMD lanes when
+  /// the law is branch-free (the parts in contact_law.h are).
   template <int dim, class Law>
   template <class F>
-  void DemSystem<dim, Law>::contact_pass()
+  struct DemSystem<dim, Law>::ContactChunk
   {
-    const std::size_t n = p_.size();
+    static constexpr std::size_t block = rows_per_chunk;
+    static constexpr int         hw    = sizeof(History) / sizeof(double);
+    static_assert(sizeof(History) == hw * sizeof(double), "a contact history must be made of doubles");
 
-    const auto            offsets = cell_.image_offsets();
-    const Mat<dim>        L       = L_;
-    const Rot<dim>        w_cell  = spin(L_);
-    // the packed line of what the pass reads per particle (one cache line in 3D, kept current by the
-    // integration) and one accumulator line per particle: a contact touches 2-3 lines of particle j
-    // instead of 7 arrays
-    if (packed_behind_)
-      refresh_packed();
-    if (!zero_plan_current_)
-      plan_zeroing();
-    if constexpr (F::rotation)
-      if (!spins_current_ || !(spins_cell_ == w_cell)) // else the integration wrote them
-        {
-          spins_.resize(n);
-          for (std::size_t i = 0; i < n; ++i)
-            spins_[i] = p_.omega[i] + w_cell;
-          spins_current_ = true, spins_cell_ = w_cell;
-        }
-    const Body *const     body  = bodies_.data();
-    const Rot<dim> *const spins = spins_.data();
-    Accumulator *const    acc   = accumulators_.data();
-    const uint32_t *const ci      = pairs_.i.data();
-    const uint32_t *const cj      = pairs_.j.data();
-    const uint8_t *const  image   = pairs_.image.data();
-    History *const        history = history_.data();
-    const History         zero    = zero_history<History>();
-    Rot<dim> *const       rolling = F::rolling ? rolling_moment_.data() : nullptr;
-    const double          dt      = integration_.time_step;
-
-    // the loop is written in components: Eigen's expression templates on 3-vectors cost here about
-    // twice the instructions of the arithmetic itself (measured with callgrind)
-    double Lc[dim][dim];
-    for (int a = 0; a < dim; ++a)
-      for (int b = 0; b < dim; ++b)
-        Lc[a][b] = L(a, b);
+    // the pass: read-only inputs
+    std::array<Vec<dim>, ImageCode<dim>::n_codes> offsets;
+    Rot<dim>        w_cell;
+    double          Lc[dim][dim]; ///< L in components: Eigen's expression templates on 3-vectors cost here
+                                  ///< about twice the instructions of the arithmetic (measured with callgrind)
+    const Body     *body;
+    const Rot<dim> *spins;
+    Accumulator    *acc;
+    const uint32_t *ci, *cj;
+    const uint8_t  *image;
+    History        *history;
+    History         zero;
+    Rot<dim>       *rolling;
+    double          dt;
+    std::size_t     n_pairs;
+    // the pass: sums
     double             sigma[dim][dim] = {};
     ContactDissipation dissipation;
     std::size_t        n_touch = 0, n_slide = 0;
     double             twist2_max = 0.0;
-    // The rows are taken in chunks so that the particles a chunk reads are still in L1/L2 for its force
-    // pass (one sweep over the particle data per step instead of two).
-    // Pass 1 over a chunk, branch-free: which rows touch (a third of the Verlet rows do not, in an order
-    // the branch predictor cannot learn); the history of a row that does not touch is reset (contact lost).
-    // Passes 2-4 over the touching rows: geometry, contact law, accumulation. Short loops with independent
-    // iterations overlap in the out-of-order core; one long loop body was latency bound.
-    const std::size_t     n_pairs = pairs_.size();
-    constexpr std::size_t block   = rows_per_chunk;
-    constexpr std::size_t prefetch_distance = 256;
-    uint32_t              touching[block], apart[block];
-    Vec<dim>              branch[block];
-    double                arm_i[block], arm_j[block], distance[block], inv_distance[block];
-    // the touching contacts of a chunk in lanes (structure of arrays): the law's loop over them runs in SIMD
-    // lanes when the law is branch-free (the parts in contact_law.h are)
-    constexpr int hw = sizeof(History) / sizeof(double);
-    static_assert(sizeof(History) == hw * sizeof(double), "a contact history must be made of doubles");
+    // the chunk
+    std::size_t nb = 0, n_apart = 0;
+    uint32_t    touching[block], apart[block];
+    Vec<dim>    branch[block];
+    double      arm_i[block], arm_j[block], distance[block], inv_distance[block];
     struct alignas(64) Lanes
     {
       double n[dim][block], v[dim][block], overlap[block], inv_mass_sum[block], radius_product[block], radius_sum[block];
@@ -253,252 +228,371 @@ namespace fe2dem::micro
       double f[dim][block], couple[n_rot][block], dashpot[block], friction[block], rolling[block];
       uint8_t sliding[block];
     } lanes;
-    const uint32_t *const zero_order = zero_order_.data();
-    const uint32_t *const zero_start = zero_start_.data();
-    for (std::size_t r0 = 0; r0 < n_pairs; r0 += block)
+  };
+
+  template <int dim, class Law>
+  template <class F>
+  void DemSystem<dim, Law>::contact_pass()
+  {
+    const std::size_t n = p_.size();
+    // the packed line of what the pass reads per particle (one cache line in 3D, kept current by the
+    // integration) and one accumulator line per particle: a contact touches 2-3 lines of particle j
+    // instead of 7 arrays
+    if (packed_behind_)
+      refresh_packed();
+    if (!zero_plan_current_)
+      plan_zeroing();
+    const Rot<dim> w_cell = spin(L_);
+    if constexpr (F::rotation)
+      if (!spins_current_ || !(spins_cell_ == w_cell)) // else the integration wrote them
+        {
+          spins_.resize(n);
+          for (std::size_t i = 0; i < n; ++i)
+            spins_[i] = p_.omega[i] + w_cell;
+          spins_current_ = true, spins_cell_ = w_cell;
+        }
+    ContactChunk<F> chunk;
+    chunk.offsets = cell_.image_offsets();
+    chunk.w_cell  = w_cell;
+    for (int a = 0; a < dim; ++a)
+      for (int b = 0; b < dim; ++b)
+        chunk.Lc[a][b] = L_(a, b);
+    chunk.body    = bodies_.data();
+    chunk.spins   = spins_.data();
+    chunk.acc     = accumulators_.data();
+    chunk.ci      = pairs_.i.data();
+    chunk.cj      = pairs_.j.data();
+    chunk.image   = pairs_.image.data();
+    chunk.history = history_.data();
+    chunk.zero    = zero_history<History>();
+    chunk.rolling = F::rolling ? rolling_moment_.data() : nullptr;
+    chunk.dt      = integration_.time_step;
+    chunk.n_pairs = pairs_.size();
+    // The rows are taken in chunks so that the particles a chunk reads are still in L1/L2 for its force
+    // pass (one sweep over the particle data per step instead of two). Short loops with independent
+    // iterations overlap in the out-of-order core; one long loop body was latency bound.
+    for (std::size_t r0 = 0; r0 < chunk.n_pairs; r0 += ContactChunk<F>::block)
       {
-        const std::size_t r_end        = std::min(n_pairs, r0 + block);
-        for (uint32_t z = zero_start[r0 / block]; z < zero_start[r0 / block + 1]; ++z)
-          acc[zero_order[z]] = Accumulator{};
-        std::size_t       n_candidates = 0, n_apart = 0;
-        for (std::size_t c = r0; c < r_end; ++c)
-          {
-            // the first touch of a particle in a step is mostly as j, scattered: request it 256 rows ahead
-            const std::size_t ahead = std::min(c + prefetch_distance, n_pairs - 1);
-            __builtin_prefetch(&body[cj[ahead]]);
-            __builtin_prefetch(&acc[cj[ahead]], 1);
-            if constexpr (F::rotation)
-              __builtin_prefetch(&spins[cj[ahead]]);
-            const uint32_t i = ci[c], j = cj[c];
-            const double *xi = body[i].x, *xj = body[j].x, *off = offsets[image[c]].data();
-            // branch vector and |l|^2 kept in the next free slot; a row that does not touch leaves it free
-            Vec<dim> &l  = branch[n_candidates];
-            double    d2 = 0.0;
-            for (int k = 0; k < dim; ++k)
-              {
-                l[k] = xj[k] - xi[k] + off[k];
-                d2 += l[k] * l[k];
-              }
-            distance[n_candidates] = d2;
-            const double sumr    = body[i].radius + body[j].radius;
-            const bool   touches = d2 < sumr * sumr;
-            touching[n_candidates] = static_cast<uint32_t>(c);
-            apart[n_apart]         = static_cast<uint32_t>(c);
-            n_candidates += touches;
-            n_apart += !touches;
-          }
-        for (std::size_t a = 0; a < n_apart; ++a) // unconditional stores: a branch here was mispredicted
-          history[apart[a]] = zero;
-        if constexpr (F::rolling)
-          for (std::size_t a = 0; a < n_apart; ++a)
-            rolling[apart[a]] = RotationTraits<dim>::zero();
-        n_touch += n_candidates;
-        const std::size_t nb = n_candidates;
-        for (std::size_t b = 0; b < nb; ++b) // a loop of its own: square roots and divisions in SIMD lanes
-          {
-            distance[b]     = std::sqrt(distance[b]);
-            inv_distance[b] = 1.0 / distance[b];
-          }
-        for (std::size_t b = 0; b < nb; ++b)
-          {
-            const std::size_t c = touching[b];
-            const uint32_t    i = ci[c], j = cj[c];
-            const Body   &bi = body[i], &bj = body[j];
-            const Vec<dim> &l = branch[b];
-            const double          sumr = bi.radius + bj.radius;
-            const double          dist = distance[b], inv_dist = inv_distance[b];
-            const double overlap = sumr - dist;
-            lanes.overlap[b]     = overlap;
-            // relative velocity: fluctuations plus the affine part L l (DESIGN.md, micro/)
-            const double *vi = bi.v, *vj = bj.v;
-            double        n[dim], v_rel[dim];
-            for (int a = 0; a < dim; ++a)
-              {
-                n[a]      = l[a] * inv_dist;
-                double Ll = 0.0;
-                for (int k = 0; k < dim; ++k)
-                  Ll += Lc[a][k] * l[k];
-                v_rel[a] = vj[a] - vi[a] + Ll;
-              }
-            // contact-point arms a_i + a_j = |l|: a rigid rotation of the pair gives no relative motion,
-            // omega_j x (-a_j n) - omega_i x (a_i n) = -(a_i omega_i + a_j omega_j) x n
-            const double a_i = bi.radius - 0.5 * overlap, a_j = bj.radius - 0.5 * overlap;
-            arm_i[b] = a_i, arm_j[b] = a_j;
-            if constexpr (F::rotation)
-              {
-                const Rot<dim> &omega_i = spins[i], &omega_j = spins[j];
-                if constexpr (dim == 3)
-                  {
-                    const double wx = a_i * omega_i[0] + a_j * omega_j[0];
-                    const double wy = a_i * omega_i[1] + a_j * omega_j[1];
-                    const double wz = a_i * omega_i[2] + a_j * omega_j[2];
-                    v_rel[0] -= wy * n[2] - wz * n[1];
-                    v_rel[1] -= wz * n[0] - wx * n[2];
-                    v_rel[2] -= wx * n[1] - wy * n[0];
-                  }
-                else
-                  {
-                    const double w = a_i * omega_i + a_j * omega_j;
-                    v_rel[0] += w * n[1];
-                    v_rel[1] -= w * n[0];
-                  }
-                for (int k = 0; k < n_rot; ++k)
-                  {
-                    lanes.omega_i[k][b] = rot_component(omega_i, k);
-                    lanes.omega_j[k][b] = rot_component(omega_j, k);
-                  }
-                if constexpr (dim == 3) // no twist in 2D
-                  {
-                    const double theta = tangent::twist_angle(omega_i, omega_j, Vec<3>(n[0], n[1], n[2]), dt);
-                    twist2_max         = std::max(twist2_max, theta * theta);
-                  }
-              }
-            for (int k = 0; k < dim; ++k)
-              lanes.n[k][b] = n[k], lanes.v[k][b] = v_rel[k];
-            // r_eff and m_eff are divided in the law's SIMD loop
-            if constexpr (Law::uses_effective_radius || F::rolling)
-              lanes.radius_product[b] = bi.radius * bj.radius, lanes.radius_sum[b] = sumr;
-            lanes.inv_mass_sum[b] = bi.inv_mass + bj.inv_mass;
-            // the contact's history (and rolling moment) into the lanes
-            double h[hw];
-            std::memcpy(h, static_cast<const void *>(&history[c]), sizeof(History));
-            for (int k = 0; k < hw; ++k)
-              lanes.history[k][b] = h[k];
-            if constexpr (F::rolling)
-              for (int k = 0; k < n_rot; ++k)
-                lanes.moment[k][b] = rot_component(rolling[c], k);
-          }
-        // the law over the lanes; the series of the twist (no cos/sin, no branch) when every angle is small
-        const auto law_over_lanes = [&](auto features) {
-          using G = decltype(features);
-#pragma GCC ivdep
-          for (std::size_t b = 0; b < nb; ++b)
-            {
-              ContactGeometry<dim> g;
-              for (int k = 0; k < dim; ++k)
-                g.n[k] = lanes.n[k][b], g.v_rel[k] = lanes.v[k][b];
-              g.overlap = lanes.overlap[b];
-              if constexpr (F::rotation)
-                for (int k = 0; k < n_rot; ++k)
-                  {
-                    rot_component(g.omega_i, k) = lanes.omega_i[k][b];
-                    rot_component(g.omega_j, k) = lanes.omega_j[k][b];
-                  }
-              else
-                g.omega_i = g.omega_j = w_cell;
-              if constexpr (Law::uses_effective_radius || F::rolling) // a division per contact otherwise
-                g.r_eff = lanes.radius_product[b] / lanes.radius_sum[b];
-              else
-                g.r_eff = 0.0;
-              g.m_eff = 1.0 / lanes.inv_mass_sum[b];
-              double h_in[hw];
-              for (int k = 0; k < hw; ++k)
-                h_in[k] = lanes.history[k][b];
-              History h;
-              std::memcpy(static_cast<void *>(&h), h_in, sizeof(History));
-              Rot<dim> moment = RotationTraits<dim>::zero();
-              if constexpr (F::rolling)
-                for (int k = 0; k < n_rot; ++k)
-                  rot_component(moment, k) = lanes.moment[k][b];
-              ContactDissipation      d;
-              const ContactForce<dim> out = Law::template compute<dim, G>(g, law_, h, moment, dt, &d);
-              double                  h_out[hw];
-              std::memcpy(h_out, static_cast<const void *>(&h), sizeof(History));
-              for (int k = 0; k < hw; ++k)
-                lanes.history[k][b] = h_out[k];
-              for (int k = 0; k < dim; ++k)
-                lanes.f[k][b] = out.f[k];
-              if constexpr (F::rolling)
-                for (int k = 0; k < n_rot; ++k)
-                  lanes.moment[k][b] = rot_component(moment, k), lanes.couple[k][b] = rot_component(out.couple, k);
-              if constexpr (F::energy)
-                lanes.dashpot[b] = d.dashpot, lanes.friction[b] = d.friction, lanes.rolling[b] = d.rolling;
-              lanes.sliding[b] = out.sliding;
-            }
-        };
-        if (twist2_max < tangent::small_twist_bound)
-          law_over_lanes(WithSmallTwist<F>{});
-        else
-          law_over_lanes(F{});
-        twist2_max = 0.0;
-        for (std::size_t b = 0; b < nb; ++b) // the histories back, and the dissipation summed in contact order
-          {
-            const std::size_t c = touching[b];
-            double            h[hw];
-            for (int k = 0; k < hw; ++k)
-              h[k] = lanes.history[k][b];
-            std::memcpy(static_cast<void *>(&history[c]), h, sizeof(History));
-            if constexpr (F::rolling)
-              for (int k = 0; k < n_rot; ++k)
-                rot_component(rolling[c], k) = lanes.moment[k][b];
-            if constexpr (F::energy)
-              {
-                dissipation.dashpot += lanes.dashpot[b];
-                dissipation.friction += lanes.friction[b];
-                dissipation.rolling += lanes.rolling[b];
-              }
-            n_slide += lanes.sliding[b];
-          }
-        for (std::size_t b = 0; b < nb; ++b)
-          {
-            const std::size_t c = touching[b];
-            const uint32_t    i = ci[c], j = cj[c];
-            const Vec<dim>   &l = branch[b];
-            double            f[dim], n[dim];
-            for (int k = 0; k < dim; ++k)
-              f[k] = lanes.f[k][b], n[k] = lanes.n[k][b];
-            double *fi = acc[i].f, *fj = acc[j].f;
-            for (int k = 0; k < dim; ++k)
-              {
-                fj[k] += f[k];
-                fi[k] -= f[k];
-              }
-            if constexpr (F::rotation)
-              {
-                const double a_i = arm_i[b], a_j = arm_j[b];
-                if constexpr (dim == 3) // torque of f about the contact per unit arm: n x f
-                  {
-                    const double tx = n[1] * f[2] - n[2] * f[1];
-                    const double ty = n[2] * f[0] - n[0] * f[2];
-                    const double tz = n[0] * f[1] - n[1] * f[0];
-                    double *ti = acc[i].t, *tj = acc[j].t;
-                    ti[0] -= a_i * tx, ti[1] -= a_i * ty, ti[2] -= a_i * tz;
-                    tj[0] -= a_j * tx, tj[1] -= a_j * ty, tj[2] -= a_j * tz;
-                  }
-                else
-                  {
-                    const double tq = n[0] * f[1] - n[1] * f[0];
-                    acc[i].t[0] -= a_i * tq;
-                    acc[j].t[0] -= a_j * tq;
-                  }
-                if constexpr (F::rolling)
-                  for (int k = 0; k < n_rot; ++k)
-                    {
-                      acc[j].t[k] += lanes.couple[k][b];
-                      acc[i].t[k] -= lanes.couple[k][b];
-                    }
-              }
-            // Love-Weber stress, tension positive: sigma = -(1/V) sum_c f_c (x) l_c with f_c the force
-            // on j and l_c = x_j - x_i (lecture week 7; paper eq. 11)
-            for (int a = 0; a < dim; ++a)
-              for (int k = 0; k < dim; ++k)
-                sigma[a][k] -= f[a] * l[k];
-          }
+        find_touching(chunk, r0);
+        gather_contacts(chunk);
+        apply_law(chunk);
+        accumulate(chunk);
       }
     particles_behind_ = true; // p_.force and p_.torque follow from the accumulators on demand
     Mat<dim> sigma_sum;
     for (int a = 0; a < dim; ++a)
       for (int b = 0; b < dim; ++b)
-        sigma_sum(a, b) = sigma[a][b];
+        sigma_sum(a, b) = chunk.sigma[a][b];
     stress_contact_ = sigma_sum / rve_volume();
-    n_touching_     = n_touch;
-    n_sliding_      = n_slide;
+    n_touching_     = chunk.n_touch;
+    n_sliding_      = chunk.n_slide;
     if constexpr (F::energy)
       {
-        energy_.friction += dissipation.friction;
-        energy_.dashpot += dissipation.dashpot;
-        energy_.rolling += dissipation.rolling;
+        energy_.friction += chunk.dissipation.friction;
+        energy_.dashpot += chunk.dissipation.dashpot;
+        energy_.rolling += chunk.dissipation.rolling;
       }
+  }
+
+  // Pass 1 over a chunk, branch-free: the accumulators its rows name first are zeroed, and which rows
+  // touch (a third of the Verlet rows do not, in an order the branch predictor cannot learn); the
+  // history of a row that does not touch is reset (contact lost). Then |l| and 1/|l| of the touching.
+  template <int dim, class Law>
+  template <class F>
+  [[gnu::always_inline]] inline void DemSystem<dim, Law>::find_touching(ContactChunk<F> &chunk, std::size_t r0) const
+  {
+    constexpr std::size_t prefetch_distance = 256;
+    const std::size_t     n_pairs = chunk.n_pairs, r_end = std::min(n_pairs, r0 + ContactChunk<F>::block);
+    const Body *const     body = chunk.body;
+    const uint32_t *const ci = chunk.ci, *const cj = chunk.cj;
+    const uint8_t *const  image = chunk.image;
+    Accumulator *const    acc     = chunk.acc;
+    const Rot<dim> *const spins   = chunk.spins;
+    History *const        history = chunk.history;
+    Rot<dim> *const       rolling = chunk.rolling;
+    const History         zero    = chunk.zero;
+    Vec<dim> *const       branch  = chunk.branch;
+    double *const         distance = chunk.distance;
+    uint32_t *const       touching = chunk.touching, *const apart = chunk.apart;
+    for (uint32_t z = zero_start_[r0 / ContactChunk<F>::block]; z < zero_start_[r0 / ContactChunk<F>::block + 1]; ++z)
+      acc[zero_order_[z]] = Accumulator{};
+    std::size_t n_candidates = 0, n_apart = 0;
+    for (std::size_t c = r0; c < r_end; ++c)
+      {
+        // the first touch of a particle in a step is mostly as j, scattered: request it 256 rows ahead
+        const std::size_t ahead = std::min(c + prefetch_distance, n_pairs - 1);
+        __builtin_prefetch(&body[cj[ahead]]);
+        __builtin_prefetch(&acc[cj[ahead]], 1);
+        if constexpr (F::rotation)
+          __builtin_prefetch(&spins[cj[ahead]]);
+        const uint32_t i = ci[c], j = cj[c];
+        const double *xi = body[i].x, *xj = body[j].x, *off = chunk.offsets[image[c]].data();
+        // branch vector and |l|^2 kept in the next free slot; a row that does not touch leaves it free
+        Vec<dim> &l  = branch[n_candidates];
+        double    d2 = 0.0;
+        for (int k = 0; k < dim; ++k)
+          {
+            l[k] = xj[k] - xi[k] + off[k];
+            d2 += l[k] * l[k];
+          }
+        distance[n_candidates] = d2;
+        const double sumr    = body[i].radius + body[j].radius;
+        const bool   touches = d2 < sumr * sumr;
+        touching[n_candidates] = static_cast<uint32_t>(c);
+        apart[n_apart]         = static_cast<uint32_t>(c);
+        n_candidates += touches;
+        n_apart += !touches;
+      }
+    for (std::size_t a = 0; a < n_apart; ++a) // unconditional stores: a branch here was mispredicted
+      history[apart[a]] = zero;
+    if constexpr (F::rolling)
+      for (std::size_t a = 0; a < n_apart; ++a)
+        rolling[apart[a]] = RotationTraits<dim>::zero();
+    chunk.n_touch += n_candidates;
+    chunk.nb      = n_candidates;
+    chunk.n_apart = n_apart;
+    for (std::size_t b = 0; b < n_candidates; ++b) // a loop of its own: square roots and divisions in SIMD lanes
+      {
+        distance[b]           = std::sqrt(distance[b]);
+        chunk.inv_distance[b] = 1.0 / distance[b];
+      }
+  }
+
+  // The geometry of the touching contacts of a chunk into the lanes: normal, overlap, relative velocity
+  // at the contact point, spins, effective radius and mass, and the contact's history.
+  template <int dim, class Law>
+  template <class F>
+  [[gnu::always_inline]] inline void DemSystem<dim, Law>::gather_contacts(ContactChunk<F> &chunk) const
+  {
+    auto                 &lanes = chunk.lanes;
+    constexpr int         hw    = ContactChunk<F>::hw;
+    const std::size_t     nb    = chunk.nb;
+    const Body *const     body  = chunk.body;
+    const Rot<dim> *const spins = chunk.spins;
+    const uint32_t *const ci = chunk.ci, *const cj = chunk.cj;
+    const History *const  history = chunk.history;
+    const Rot<dim> *const rolling = chunk.rolling;
+    const double          dt      = chunk.dt;
+    double                Lc[dim][dim];
+    std::memcpy(Lc, chunk.Lc, sizeof Lc);
+    double twist2_max = chunk.twist2_max;
+    for (std::size_t b = 0; b < nb; ++b)
+      {
+        const std::size_t c = chunk.touching[b];
+        const uint32_t    i = ci[c], j = cj[c];
+        const Body   &bi = body[i], &bj = body[j];
+        const Vec<dim> &l = chunk.branch[b];
+        const double    sumr = bi.radius + bj.radius;
+        const double    inv_dist = chunk.inv_distance[b];
+        const double    overlap  = sumr - chunk.distance[b];
+        lanes.overlap[b]         = overlap;
+        // relative velocity: fluctuations plus the affine part L l (DESIGN.md, micro/)
+        const double *vi = bi.v, *vj = bj.v;
+        double        n[dim], v_rel[dim];
+        for (int a = 0; a < dim; ++a)
+          {
+            n[a]      = l[a] * inv_dist;
+            double Ll = 0.0;
+            for (int k = 0; k < dim; ++k)
+              Ll += Lc[a][k] * l[k];
+            v_rel[a] = vj[a] - vi[a] + Ll;
+          }
+        // contact-point arms a_i + a_j = |l|: a rigid rotation of the pair gives no relative motion,
+        // omega_j x (-a_j n) - omega_i x (a_i n) = -(a_i omega_i + a_j omega_j) x n
+        const double a_i = bi.radius - 0.5 * overlap, a_j = bj.radius - 0.5 * overlap;
+        chunk.arm_i[b] = a_i, chunk.arm_j[b] = a_j;
+        if constexpr (F::rotation)
+          {
+            const Rot<dim> &omega_i = spins[i], &omega_j = spins[j];
+            if constexpr (dim == 3)
+              {
+                const double wx = a_i * omega_i[0] + a_j * omega_j[0];
+                const double wy = a_i * omega_i[1] + a_j * omega_j[1];
+                const double wz = a_i * omega_i[2] + a_j * omega_j[2];
+                v_rel[0] -= wy * n[2] - wz * n[1];
+                v_rel[1] -= wz * n[0] - wx * n[2];
+                v_rel[2] -= wx * n[1] - wy * n[0];
+              }
+            else
+              {
+                const double w = a_i * omega_i + a_j * omega_j;
+                v_rel[0] += w * n[1];
+                v_rel[1] -= w * n[0];
+              }
+            for (int k = 0; k < n_rot; ++k)
+              {
+                lanes.omega_i[k][b] = rot_component(omega_i, k);
+                lanes.omega_j[k][b] = rot_component(omega_j, k);
+              }
+            if constexpr (dim == 3) // no twist in 2D
+              {
+                const double theta = tangent::twist_angle(omega_i, omega_j, Vec<3>(n[0], n[1], n[2]), dt);
+                twist2_max         = std::max(twist2_max, theta * theta);
+              }
+          }
+        for (int k = 0; k < dim; ++k)
+          lanes.n[k][b] = n[k], lanes.v[k][b] = v_rel[k];
+        // r_eff and m_eff are divided in the law's SIMD loop
+        if constexpr (Law::uses_effective_radius || F::rolling)
+          lanes.radius_product[b] = bi.radius * bj.radius, lanes.radius_sum[b] = sumr;
+        lanes.inv_mass_sum[b] = bi.inv_mass + bj.inv_mass;
+        // the contact's history (and rolling moment) into the lanes
+        double h[hw];
+        std::memcpy(h, static_cast<const void *>(&history[c]), sizeof(History));
+        for (int k = 0; k < hw; ++k)
+          lanes.history[k][b] = h[k];
+        if constexpr (F::rolling)
+          for (int k = 0; k < n_rot; ++k)
+            lanes.moment[k][b] = rot_component(rolling[c], k);
+      }
+    chunk.twist2_max = twist2_max;
+  }
+
+  // The contact law over the lanes (the series of the twist, no cos/sin and no branch, when every angle
+  // of the chunk is small), then the histories back and the dissipation summed in contact order.
+  template <int dim, class Law>
+  template <class F>
+  [[gnu::always_inline]] inline void DemSystem<dim, Law>::apply_law(ContactChunk<F> &chunk) const
+  {
+    auto             &lanes = chunk.lanes;
+    constexpr int     hw    = ContactChunk<F>::hw;
+    const std::size_t nb    = chunk.nb;
+    const double      dt    = chunk.dt;
+    const auto law_over_lanes = [&](auto features) {
+      using G = decltype(features);
+#pragma GCC ivdep
+      for (std::size_t b = 0; b < nb; ++b)
+        {
+          ContactGeometry<dim> g;
+          for (int k = 0; k < dim; ++k)
+            g.n[k] = lanes.n[k][b], g.v_rel[k] = lanes.v[k][b];
+          g.overlap = lanes.overlap[b];
+          if constexpr (F::rotation)
+            for (int k = 0; k < n_rot; ++k)
+              {
+                rot_component(g.omega_i, k) = lanes.omega_i[k][b];
+                rot_component(g.omega_j, k) = lanes.omega_j[k][b];
+              }
+          else
+            g.omega_i = g.omega_j = chunk.w_cell;
+          if constexpr (Law::uses_effective_radius || F::rolling) // a division per contact otherwise
+            g.r_eff = lanes.radius_product[b] / lanes.radius_sum[b];
+          else
+            g.r_eff = 0.0;
+          g.m_eff = 1.0 / lanes.inv_mass_sum[b];
+          double h_in[hw];
+          for (int k = 0; k < hw; ++k)
+            h_in[k] = lanes.history[k][b];
+          History h;
+          std::memcpy(static_cast<void *>(&h), h_in, sizeof(History));
+          Rot<dim> moment = RotationTraits<dim>::zero();
+          if constexpr (F::rolling)
+            for (int k = 0; k < n_rot; ++k)
+              rot_component(moment, k) = lanes.moment[k][b];
+          ContactDissipation      d;
+          const ContactForce<dim> out = Law::template compute<dim, G>(g, law_, h, moment, dt, &d);
+          double                  h_out[hw];
+          std::memcpy(h_out, static_cast<const void *>(&h), sizeof(History));
+          for (int k = 0; k < hw; ++k)
+            lanes.history[k][b] = h_out[k];
+          for (int k = 0; k < dim; ++k)
+            lanes.f[k][b] = out.f[k];
+          if constexpr (F::rolling)
+            for (int k = 0; k < n_rot; ++k)
+              lanes.moment[k][b] = rot_component(moment, k), lanes.couple[k][b] = rot_component(out.couple, k);
+          if constexpr (F::energy)
+            lanes.dashpot[b] = d.dashpot, lanes.friction[b] = d.friction, lanes.rolling[b] = d.rolling;
+          lanes.sliding[b] = out.sliding;
+        }
+    };
+    if (chunk.twist2_max < tangent::small_twist_bound)
+      law_over_lanes(WithSmallTwist<F>{});
+    else
+      law_over_lanes(F{});
+    chunk.twist2_max = 0.0;
+    History *const     history     = chunk.history;
+    Rot<dim> *const    rolling     = chunk.rolling;
+    ContactDissipation dissipation = chunk.dissipation;
+    std::size_t        n_slide     = chunk.n_slide;
+    for (std::size_t b = 0; b < nb; ++b)
+      {
+        const std::size_t c = chunk.touching[b];
+        double            h[hw];
+        for (int k = 0; k < hw; ++k)
+          h[k] = lanes.history[k][b];
+        std::memcpy(static_cast<void *>(&history[c]), h, sizeof(History));
+        if constexpr (F::rolling)
+          for (int k = 0; k < n_rot; ++k)
+            rot_component(rolling[c], k) = lanes.moment[k][b];
+        if constexpr (F::energy)
+          {
+            dissipation.dashpot += lanes.dashpot[b];
+            dissipation.friction += lanes.friction[b];
+            dissipation.rolling += lanes.rolling[b];
+          }
+        n_slide += lanes.sliding[b];
+      }
+    chunk.dissipation = dissipation;
+    chunk.n_slide     = n_slide;
+  }
+
+  // The contact forces and torques onto both particles' accumulators, and the contact stress.
+  template <int dim, class Law>
+  template <class F>
+  [[gnu::always_inline]] inline void DemSystem<dim, Law>::accumulate(ContactChunk<F> &chunk) const
+  {
+    const auto           &lanes = chunk.lanes;
+    Accumulator *const    acc   = chunk.acc;
+    const std::size_t     nb    = chunk.nb;
+    const uint32_t *const ci = chunk.ci, *const cj = chunk.cj;
+    double                sigma[dim][dim];
+    std::memcpy(sigma, chunk.sigma, sizeof sigma);
+    for (std::size_t b = 0; b < nb; ++b)
+      {
+        const std::size_t c = chunk.touching[b];
+        const uint32_t    i = ci[c], j = cj[c];
+        const Vec<dim>   &l = chunk.branch[b];
+        double            f[dim], n[dim];
+        for (int k = 0; k < dim; ++k)
+          f[k] = lanes.f[k][b], n[k] = lanes.n[k][b];
+        double *fi = acc[i].f, *fj = acc[j].f;
+        for (int k = 0; k < dim; ++k)
+          {
+            fj[k] += f[k];
+            fi[k] -= f[k];
+          }
+        if constexpr (F::rotation)
+          {
+            const double a_i = chunk.arm_i[b], a_j = chunk.arm_j[b];
+            if constexpr (dim == 3) // torque of f about the contact per unit arm: n x f
+              {
+                const double tx = n[1] * f[2] - n[2] * f[1];
+                const double ty = n[2] * f[0] - n[0] * f[2];
+                const double tz = n[0] * f[1] - n[1] * f[0];
+                double *ti = acc[i].t, *tj = acc[j].t;
+                ti[0] -= a_i * tx, ti[1] -= a_i * ty, ti[2] -= a_i * tz;
+                tj[0] -= a_j * tx, tj[1] -= a_j * ty, tj[2] -= a_j * tz;
+              }
+            else
+              {
+                const double tq = n[0] * f[1] - n[1] * f[0];
+                acc[i].t[0] -= a_i * tq;
+                acc[j].t[0] -= a_j * tq;
+              }
+            if constexpr (F::rolling)
+              for (int k = 0; k < n_rot; ++k)
+                {
+                  acc[j].t[k] += lanes.couple[k][b];
+                  acc[i].t[k] -= lanes.couple[k][b];
+                }
+          }
+        // Love-Weber stress, tension positive: sigma = -(1/V) sum_c f_c (x) l_c with f_c the force
+        // on j and l_c = x_j - x_i (lecture week 7; paper eq. 11)
+        for (int a = 0; a < dim; ++a)
+          for (int k = 0; k < dim; ++k)
+            sigma[a][k] -= f[a] * l[k];
+      }
+    std::memcpy(chunk.sigma, sigma, sizeof sigma);
   }
 
   template <int dim, class Law>

@@ -208,8 +208,20 @@ namespace fe2dem::micro
     /// visit(i, j, branch l, normal n, overlap, r_eff) for every touching contact.
     template <class Visitor>
     void for_each_touching(Visitor &&visit) const;
+    /// The force pass over the Verlet rows, chunk by chunk (dem_system.cc): which rows touch, their
+    /// geometry into SIMD lanes, the contact law over the lanes, the forces onto the particles.
     template <class F>
     void contact_pass();
+    template <class F>
+    struct ContactChunk;
+    template <class F>
+    void find_touching(ContactChunk<F> &chunk, std::size_t first_row) const;
+    template <class F>
+    void gather_contacts(ContactChunk<F> &chunk) const;
+    template <class F>
+    void apply_law(ContactChunk<F> &chunk) const;
+    template <class F>
+    void accumulate(ContactChunk<F> &chunk) const;
     template <class F>
     void integrate(const Mat<dim> &H_next);
     void check_finite_and_bounded() const;
