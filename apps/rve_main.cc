@@ -262,12 +262,12 @@ namespace
     rve.compute_forces();
     const auto d = rve.diagnostics();
     double difference = 0, scale = 0; // the pool stores the symmetric part of the committed stress
-    for (int a = 0; a < dim; ++a)
-      for (int b = 0; b < dim; ++b)
-        {
-          difference = std::max(difference, std::abs(0.5 * (d.stress(a, b) + d.stress(b, a)) - committed_stress[a * dim + b]));
-          scale      = std::max(scale, std::abs(committed_stress[a * dim + b]));
-        }
+    const auto stress = fe2dem::coupling::symmetric_part<dim>(d.stress);
+    for (int ab = 0; ab < dim * dim; ++ab)
+      {
+        difference = std::max(difference, std::abs(stress[ab] - committed_stress[ab]));
+        scale      = std::max(scale, std::abs(committed_stress[ab]));
+      }
     if (!(difference <= 1e-9 * scale))
       throw InputError("the RVE state of " + where +
                        " does not give the stress it was committed with (corrupt, or from another build?)");

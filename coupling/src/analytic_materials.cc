@@ -29,16 +29,6 @@ namespace fe2dem::coupling
     }
 
     double kronecker(int i, int j) { return i == j ? 1.0 : 0.0; }
-
-    template <int dim>
-    Eigen::Matrix3d embed(const Tensor2<dim> &e)
-    {
-      Eigen::Matrix3d m = Eigen::Matrix3d::Zero();
-      for (int i = 0; i < dim; ++i)
-        for (int j = 0; j < dim; ++j)
-          m(i, j) = 0.5 * (e[index2<dim>(i, j)] + e[index2<dim>(j, i)]);
-      return m;
-    }
   } // namespace
 
   template <int dim>
@@ -184,17 +174,11 @@ namespace fe2dem::coupling
   {
     Tensor4<3>      tangent3;
     Eigen::Matrix3d stress3;
-    const State     next = update(committed, embed<dim>(strain), stress3, tangent ? &tangent3 : nullptr);
-    for (int i = 0; i < dim; ++i)
-      for (int j = 0; j < dim; ++j)
-        stress[index2<dim>(i, j)] = stress3(i, j);
+    const State     next = update(committed, embed_in_3d<dim>(strain), stress3, tangent ? &tangent3 : nullptr);
+    stress               = in_plane<dim>(stress3);
     // Plane strain: eps_zz = 0 is held, so the in-plane block is the tangent.
     if (tangent)
-      for (int i = 0; i < dim; ++i)
-        for (int j = 0; j < dim; ++j)
-          for (int k = 0; k < dim; ++k)
-            for (int l = 0; l < dim; ++l)
-              (*tangent)[index4<dim>(i, j, k, l)] = tangent3[index4<3>(i, j, k, l)];
+      *tangent = in_plane<dim>(tangent3);
     return next;
   }
 

@@ -22,16 +22,6 @@ namespace fe2dem::coupling
       return out.str();
     }
 
-    template <int dim>
-    Mat<dim> to_mat(const Tensor2<dim> &t)
-    {
-      Mat<dim> m;
-      for (int i = 0; i < dim; ++i)
-        for (int j = 0; j < dim; ++j)
-          m(i, j) = t[index2<dim>(i, j)];
-      return m;
-    }
-
     /// Scalar fabric anisotropy from the deviatoric fabric F' = F - I/dim: 2D a = 2 (f1 - f2)
     /// (Rothenburg & Bathurst 1989, Geotechnique 39(4)), 3D a = sqrt(3/2 a':a') with a' = 15/2 F'
     /// (Ouadfel & Rothenburg 2001, Mech. Mater. 33).
@@ -67,9 +57,7 @@ namespace fe2dem::coupling
   PointAnswer<dim> DemPoint<dim, Law>::convert(const RveResponse<dim> &r) const
   {
     PointAnswer<dim> a;
-    for (int i = 0; i < dim; ++i)
-      for (int j = 0; j < dim; ++j)
-        a.stress[index2<dim>(i, j)] = 0.5 * (r.stress(i, j) + r.stress(j, i));
+    a.stress  = symmetric_part<dim>(r.stress);
     a.status  = r.status == RveStatus::converged      ? MaterialStatus::converged
                 : r.status == RveStatus::step_cap_reached ? MaterialStatus::not_converged
                                                           : MaterialStatus::failed;
@@ -92,7 +80,7 @@ namespace fe2dem::coupling
   template <int dim, class Law>
   PointAnswer<dim> DemPoint<dim, Law>::apply(const Tensor2<dim> &strain)
   {
-    const auto a = convert(rve_.apply_strain(to_mat<dim>(strain)));
+    const auto a = convert(rve_.apply_strain(to_matrix<dim>(strain)));
     trial_steps_ = a.work;
     return a;
   }
@@ -100,7 +88,7 @@ namespace fe2dem::coupling
   template <int dim, class Law>
   PointAnswer<dim> DemPoint<dim, Law>::probe(const Tensor2<dim> &strain) const
   {
-    return convert(rve_.probe(to_mat<dim>(strain)));
+    return convert(rve_.probe(to_matrix<dim>(strain)));
   }
 
   template <int dim, class Law>

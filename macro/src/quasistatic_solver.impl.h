@@ -134,6 +134,17 @@ namespace fe2dem::macro
       return s;
     }
 
+    /// The macro side of the coupling boundary (coupling/tensor.h): a strain as the materials take it.
+    template <int dim>
+    coupling::Tensor2<dim> to_tensor2(const SymmetricTensor<2, dim> &s)
+    {
+      coupling::Tensor2<dim> t;
+      for (unsigned int i = 0; i < dim; ++i)
+        for (unsigned int j = 0; j < dim; ++j)
+          t[coupling::index2<dim>(i, j)] = s[i][j];
+      return t;
+    }
+
     template <int dim>
     SymmetricTensor<4, dim> to_symmetric(const coupling::Tensor4<dim> &t)
     {

@@ -72,9 +72,7 @@ namespace fe2dem::macro
               fe_values.reinit(cell);
               point_strains(fe_values, strains);
               for (unsigned int q = 0; q < n_q; ++q, ++k)
-                for (unsigned int i = 0; i < dim; ++i)
-                  for (unsigned int j = 0; j < dim; ++j)
-                    requests[k].strain[coupling::index2<dim>(i, j)] = strains[q][i][j];
+                requests[k].strain = to_tensor2<dim>(strains[q]);
             }
         material.evaluate(requests, with_matrix, responses);
       }

@@ -4,6 +4,8 @@
 // Analytic materials and the DEM RVE pool implement the same interface. No deal.II, no FE header.
 #pragma once
 
+#include <fe2dem/coupling/tensor.h>
+
 #include <array>
 #include <cstdint>
 #include <functional>
@@ -48,20 +50,6 @@ namespace fe2dem::coupling
       return std::hash<std::uint64_t>()(id.cell * 1000003u + id.q);
     }
   };
-
-  /// Second-order tensors as dim x dim row-major arrays (strains and stresses are symmetric; shear
-  /// strains are tensor components, not engineering strains). Stress is tension-positive Cauchy.
-  template <int dim>
-  using Tensor2 = std::array<double, dim * dim>;
-  /// Tangent C_ijkl = d sigma_ij / d eps_kl, index ((i*dim + j)*dim + k)*dim + l, with the minor
-  /// symmetries of a derivative with respect to a symmetric strain.
-  template <int dim>
-  using Tensor4 = std::array<double, dim * dim * dim * dim>;
-
-  template <int dim>
-  constexpr int index2(int i, int j) { return i * dim + j; }
-  template <int dim>
-  constexpr int index4(int i, int j, int k, int l) { return ((i * dim + j) * dim + k) * dim + l; }
 
   enum class MaterialStatus
   {
