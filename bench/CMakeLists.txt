@@ -1,2 +1,5 @@
 add_executable(fe2dem-bench-dem dem_bench.cc)
 target_link_libraries(fe2dem-bench-dem PRIVATE fe2dem_micro)
+# The study of issue 30 (doc/results/2026-12-18-stress-at-rest.md): the damped lattice's moduli.
+add_executable(fe2dem-study-stress-at-rest stress_at_rest.cc)
+target_link_libraries(fe2dem-study-stress-at-rest PRIVATE fe2dem_micro)

@@ -210,8 +210,9 @@ namespace fe2dem::micro
     Rot<dim>       *rolling;
     double          dt;
     std::size_t     n_pairs;
+    bool            viscous; ///< the law has a dashpot: its part of the stress is summed too
     // the pass: sums
-    double             sigma[dim][dim] = {};
+    double             sigma[dim][dim] = {}, sigma_viscous[dim][dim] = {};
     ContactDissipation dissipation;
     std::size_t        n_touch = 0, n_slide = 0;
     double             twist2_max = 0.0;
@@ -225,7 +226,7 @@ namespace fe2dem::micro
       double n[dim][block], v[dim][block], overlap[block], inv_mass_sum[block], radius_product[block], radius_sum[block];
       double omega_i[n_rot][block], omega_j[n_rot][block];
       double history[hw][block], moment[n_rot][block];
-      double f[dim][block], couple[n_rot][block], dashpot[block], friction[block], rolling[block];
+      double f[dim][block], couple[n_rot][block], dashpot[block], friction[block], rolling[block], fn_viscous[block];
       uint8_t sliding[block];
     } lanes;
   };
@@ -268,6 +269,7 @@ namespace fe2dem::micro
     chunk.rolling = F::rolling ? rolling_moment_.data() : nullptr;
     chunk.dt      = integration_.time_step;
     chunk.n_pairs = pairs_.size();
+    chunk.viscous = law_.damping_ratio > 0;
     // The rows are taken in chunks so that the particles a chunk reads are still in L1/L2 for its force
     // pass (one sweep over the particle data per step instead of two). Short loops with independent
     // iterations overlap in the out-of-order core; one long loop body was latency bound.
@@ -284,6 +286,15 @@ namespace fe2dem::micro
       for (int b = 0; b < dim; ++b)
         sigma_sum(a, b) = chunk.sigma[a][b];
     stress_contact_ = sigma_sum / rve_volume();
+    if (chunk.viscous)
+      {
+        for (int a = 0; a < dim; ++a)
+          for (int b = 0; b < dim; ++b)
+            sigma_sum(a, b) = chunk.sigma_viscous[a][b];
+        stress_viscous_ = sigma_sum / rve_volume();
+      }
+    else
+      stress_viscous_.setZero();
     n_touching_     = chunk.n_touch;
     n_sliding_      = chunk.n_slide;
     if constexpr (F::energy)
@@ -502,7 +513,8 @@ namespace fe2dem::micro
               lanes.moment[k][b] = rot_component(moment, k), lanes.couple[k][b] = rot_component(out.couple, k);
           if constexpr (F::energy)
             lanes.dashpot[b] = d.dashpot, lanes.friction[b] = d.friction, lanes.rolling[b] = d.rolling;
-          lanes.sliding[b] = out.sliding;
+          lanes.sliding[b]    = out.sliding;
+          lanes.fn_viscous[b] = out.fn_viscous;
         }
     };
     if (chunk.twist2_max < tangent::small_twist_bound)
@@ -593,6 +605,29 @@ namespace fe2dem::micro
             sigma[a][k] -= f[a] * l[k];
       }
     std::memcpy(chunk.sigma, sigma, sizeof sigma);
+    if (chunk.viscous) // the dashpot's part, fn_viscous n on j: -(1/V) sum fn_viscous |l| n (x) n
+      {
+        // in four interleaved partial sums (SIMD lanes; one sum per component was latency bound: +10 %
+        // on the damped standard shear), combined in a fixed order
+        constexpr int u = 4;
+        double        part[dim][dim][u] = {};
+        std::size_t   b = 0;
+        for (; b + u <= nb; b += u)
+          for (int a = 0; a < dim; ++a)
+            for (int k = a; k < dim; ++k)
+              for (int q = 0; q < u; ++q)
+                part[a][k][q] += lanes.fn_viscous[b + q] * chunk.distance[b + q] * lanes.n[a][b + q] * lanes.n[k][b + q];
+        for (; b < nb; ++b)
+          for (int a = 0; a < dim; ++a)
+            for (int k = a; k < dim; ++k)
+              part[a][k][0] += lanes.fn_viscous[b] * chunk.distance[b] * lanes.n[a][b] * lanes.n[k][b];
+        for (int a = 0; a < dim; ++a)
+          for (int k = a; k < dim; ++k)
+            {
+              chunk.sigma_viscous[a][k] -= (part[a][k][0] + part[a][k][1]) + (part[a][k][2] + part[a][k][3]);
+              chunk.sigma_viscous[k][a] = chunk.sigma_viscous[a][k];
+            }
+      }
   }
 
   template <int dim, class Law>
@@ -1026,6 +1061,8 @@ namespace fe2dem::micro
     Diagnostics<dim> d;
     d.stress   = stress();
     d.pressure = -d.stress.trace() / dim;
+    if (const double elastic = (stress_contact_ - stress_viscous_).norm(); elastic > 0)
+      d.viscous_stress_ratio = stress_viscous_.norm() / elastic;
     d.fabric   = Mat<dim>::Zero();
     sync_particles();
     std::vector<unsigned>    count(p_.size(), 0);

@@ -67,7 +67,7 @@ namespace fe2dem::micro
     const double   dt    = system.time_step();
     const double   tau   = loading.response_steps * dt;
     const double   cap   = loading.max_strain_per_step / dt;
-    const Mat<dim> sigma = system.stress();
+    const Mat<dim> sigma = system.boundary_stress();
     state.rate = loading.strain_rate; // strain-controlled components (a velocity gradient, e.g. simple shear)
     for (int a = 0; a < dim; ++a)
       for (int b = a; b < dim; ++b)

@@ -255,7 +255,8 @@ namespace fe2dem::micro
           {
             system.compute_forces(); // the next step reuses this force pass
             const auto d = system.diagnostics();
-            if (d.unbalanced_force_ratio < unbalanced_tolerance &&
+            // at rest: forces balanced, no kinetic energy, and no dashpot force left in the contacts
+            if (d.unbalanced_force_ratio < unbalanced_tolerance && d.viscous_stress_ratio < unbalanced_tolerance &&
                 (kinetic_ratio_tolerance == HUGE_VAL ||
                  d.kinetic_energy <= kinetic_ratio_tolerance * system.elastic_energy()))
               {

@@ -3,11 +3,11 @@
 # path (u = t E x on every side) reproduce fe2dem-rve on the same path, at 1 and 2 ranks; an RVE that
 # loses its contacts cuts the macro step back, is reported, and ends the run cleanly; fe2dem-rve
 # started from a checkpoint's material point continues the path as the FE2 run does.
-# usage: fe2dem_fe2.sh FE2DEM FE2DEM_RVE MPIEXEC
+# usage: fe2dem_fe2.sh FE2DEM FE2DEM_RVE MPIEXEC   (KEEP_WORK=DIR: work in DIR and keep it)
 set -u
 here=$(cd "$(dirname "$0")" && pwd)
 fe2dem=$1; rve=$2; mpiexec=$3
-work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
+work=${KEEP_WORK:-$(mktemp -d)}; [ -n "${KEEP_WORK:-}" ] || trap 'rm -rf "$work"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
 cd "$work" || exit 1
 

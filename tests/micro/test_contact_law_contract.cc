@@ -97,6 +97,29 @@ TYPED_TEST(ContactLawContract, NormalForceIsElasticOnLoadingAndUnloading)
     }
 }
 
+TYPED_TEST(ContactLawContract, ReportsTheDashpotPartOfTheNormalForce)
+{
+  // fn = elastic_normal_force + fn_viscous: the stress at rest leaves fn_viscous out (micro/README,
+  // "Homogenized outputs"). Approaching (v_rel . n < 0) the dashpot pushes apart, separating it pulls.
+  using Law       = TypeParam;
+  const double dt = 1e-7, v = 1e-3;
+  for (const double beta : {0.0, 0.3})
+    for (const double vn : {-v, 0.0, v})
+      {
+        const auto p = parameters<Law>(0.5, beta);
+        auto       h = zero_history<typename Law::template History<3>>();
+        Vec<3>     moment = Vec<3>::Zero();
+        const auto g      = geometry<3>(overlap0, unit<3>(2), vn * unit<3>(2));
+        const auto out    = Law::template compute<3, Features<true, false, false, false>>(g, p, h, moment, dt, nullptr);
+        const double elastic = Law::elastic_normal_force(p, r_eff, overlap0);
+        EXPECT_NEAR(out.fn - out.fn_viscous, elastic, 1e-12 * elastic) << "beta " << beta << ", v_n " << vn;
+        if (beta == 0.0 || vn == 0.0)
+          EXPECT_EQ(out.fn_viscous, 0.0) << "beta " << beta << ", v_n " << vn;
+        else
+          EXPECT_GT(-vn * out.fn_viscous, 0.0) << "beta " << beta << ", v_n " << vn;
+      }
+}
+
 TYPED_TEST(ContactLawContract, NormalForceIsTheDerivativeOfTheStoredEnergy)
 {
   using Law    = TypeParam;

@@ -71,5 +71,5 @@ TEST(LoadingPrograms, TriaxialHoldsTheConfinementWhileCompressing)
   system.compute_forces();
   const double axial = system.cell().matrix()(0, 0) / H0(0, 0) - 1.0;
   EXPECT_NEAR(axial, -1.0 * n * system.time_step(), 0.05 * n * system.time_step());
-  EXPECT_NEAR(system.stress()(1, 1), -1e5, 0.05e5);
+  EXPECT_NEAR(system.boundary_stress()(1, 1), -1e5, 0.05e5); // what the servo controls
 }

@@ -295,3 +295,114 @@ TEST(LatticeElasticity, FccSpheresMatchTheAffineNetworkModuli)
   EXPECT_NEAR(C[0], std::sqrt(2.0) * (kn + kt) / d, 1e-3 * c11);        // C_xxxx
   EXPECT_NEAR(C[4], (kn - kt) / (std::sqrt(2.0) * d), 1e-3 * c11);      // C_xxyy
 }
+
+namespace
+{
+  /// 8 disks of radius r on a hexagonal lattice of spacing L (2 columns, 4 rows, periodic).
+  Packing<2> hexagonal_8(double r, double L)
+  {
+    Packing<2> p;
+    Mat<2>     H;
+    H << 2 * L, 0, 0, 4 * L * std::sqrt(3.0) / 2;
+    p.cell = PeriodicCell<2>(H);
+    for (int row = 0; row < 4; ++row)
+      for (int col = 0; col < 2; ++col)
+        {
+          p.x.push_back(Vec<2>((col + 0.5 * (row % 2) + 0.25) * L, (row + 0.5) * L * std::sqrt(3.0) / 2));
+          p.radius.push_back(r);
+        }
+    return p;
+  }
+
+  /// C_xxxx and C_xxyy of an RVE by central differences of its answers to +-h e_x (x) e_x.
+  std::pair<double, double> probed_moduli(const Rve<2, LinearSpringDashpot> &rve, double h)
+  {
+    Mat<2> e = Mat<2>::Zero();
+    e(0, 0)  = h;
+    const auto plus = rve.probe(e), minus = rve.probe(-e);
+    EXPECT_EQ(plus.status, RveStatus::converged) << plus.message;
+    EXPECT_EQ(minus.status, RveStatus::converged) << minus.message;
+    return {(plus.stress(0, 0) - minus.stress(0, 0)) / (2 * h), (plus.stress(1, 1) - minus.stress(1, 1)) / (2 * h)};
+  }
+} // namespace
+
+TEST(LatticeElasticity, TheAnswerOfADampedLatticeIsItsStressAtRest)
+{
+  // The hexagonal lattice of HexagonalDisksMatchTheAffineNetworkModuli with its pre-stress: contact
+  // force f0 = k_n (2r - L) on the spacing L. From sigma = -(1/V) sum f (x) l at F = I + eps, the
+  // first-order change per contact is k_n L^2 (n.eps.n) n n + k_t L^2 (t.eps.n) t n - f0 L ((eps n) n
+  // + n (eps n) - (n.eps.n) n n), and the volume adds -sigma0 tr eps (sigma0 = -3 f0 L / (2 V_p) I).
+  // Summed over the three directions 0, 60, 120 deg (cos^4: 9/8, sin^2 cos^2: 3/8, cos^2: 3/2) with
+  // V_p = sqrt(3)/2 L^2 t (derivation of this test, after the Love-Weber stress, paper eq. 11):
+  //   C11 = (9 k_n + 3 k_t - 3 f0 / L) / (4 sqrt(3) t),  C12 = 3 (k_n - k_t + 5 f0 / L) / (4 sqrt(3) t).
+  // The lattice moves affinely and its forces balance, so relaxation has nothing to do: with normal
+  // damping the last driving step's dashpot forces (from L l) were in the answer, 2.7 % stiff at
+  // 200 loading steps (issue 30). The answer is the stress at rest.
+  const double r = 1e-3, L = 2 * r * (1 - 1e-3), kn = 1e6, kt = 0.5e6, t = 2e-3, f0 = kn * (2 * r - L);
+  const double c11 = (9 * kn + 3 * kt - 3 * f0 / L) / (4 * std::sqrt(3.0) * t);
+  const double c12 = 3 * (kn - kt + 5 * f0 / L) / (4 * std::sqrt(3.0) * t);
+  const auto   p   = hexagonal_8(r, L);
+  for (const double beta : {0.0, 0.2})
+    {
+      LinearSpringDashpot::Parameters law;
+      law.kn = kn, law.kt = kt, law.friction = 0.5, law.damping_ratio = beta;
+      DemSystem<2, LinearSpringDashpot> lattice(p.cell, p.x, p.radius, law, integration(1e-6, t));
+      ASSERT_EQ(lattice.n_particles(), 8u);
+      RveParameters rp;
+      rp.loading_steps = 200;
+      const Rve<2, LinearSpringDashpot> rve(lattice, rp);
+      const auto [C11, C12] = probed_moduli(rve, 1e-6);
+      EXPECT_NEAR(C11, c11, 1e-6 * c11) << "normal damping ratio " << beta;
+      EXPECT_NEAR(C12, c12, 1e-6 * c11) << "normal damping ratio " << beta;
+      // The quasi-static criteria see the dashpots: the state the driving leaves (their share of the
+      // contact stress 3.4e-4 here) is not at rest at a tolerance of 1e-4 until they have let go (one
+      // check of the relaxation, 50 steps at the fixed cell).
+      rp.unbalanced_tolerance = 1e-4;
+      const Rve<2, LinearSpringDashpot> strict(lattice, rp);
+      Mat<2> e = Mat<2>::Zero();
+      e(0, 0)  = 1e-4;
+      const auto a = strict.probe(e);
+      EXPECT_LT(a.diagnostics.viscous_stress_ratio, rp.unbalanced_tolerance);
+      if (beta > 0)
+        {
+          EXPECT_GT(a.steps, rp.loading_steps);
+          auto driven = lattice; // the driving alone, without the relaxation
+          for (unsigned k = 1; k <= rp.loading_steps; ++k)
+            driven.step((Mat<2>::Identity() + (static_cast<double>(k) / rp.loading_steps) * e) * p.cell.matrix());
+          driven.compute_forces();
+          EXPECT_GT(driven.diagnostics().viscous_stress_ratio, rp.unbalanced_tolerance);
+          EXPECT_LT(driven.diagnostics().unbalanced_force_ratio, rp.unbalanced_tolerance); // balanced all along
+        }
+      else
+        EXPECT_EQ(a.steps, rp.loading_steps);
+    }
+}
+
+TEST(Rve, ARandomPackingAnswersTheSameWhateverTheDampingRatio)
+{
+  // Driven by the same strain from the same state, the answers with and without normal dashpots
+  // differ by the relaxation's tolerance only (unbalanced force ratio 1e-3 here).
+  auto packing = dense_packing<2>(120, 1e5, 0.5, 11);
+  RveParameters rp;
+  rp.loading_steps           = 300;
+  rp.unbalanced_tolerance    = 1e-3;
+  rp.kinetic_ratio_tolerance = 1e-6;
+  rp.max_relaxation_steps    = 200000;
+  Mat<2> e;
+  e << -2e-4, 5e-5, 5e-5, 1e-4;
+  std::vector<Mat<2>> answers;
+  for (const double beta : {0.0, 0.3})
+    {
+      auto law          = packing.law_parameters();
+      law.damping_ratio = beta;
+      packing.set_law_parameters(law);
+      const Rve<2, LinearSpringDashpot> rve(packing, rp);
+      const auto                        a = rve.probe(e);
+      ASSERT_EQ(a.status, RveStatus::converged) << a.message;
+      EXPECT_LT(a.diagnostics.viscous_stress_ratio, rp.unbalanced_tolerance);
+      answers.push_back(a.stress);
+    }
+  const double p = -answers[0].trace() / 2;
+  EXPECT_LT((answers[1] - answers[0]).norm(), 5 * rp.unbalanced_tolerance * p)
+    << answers[0] << "\n vs\n" << answers[1];
+}

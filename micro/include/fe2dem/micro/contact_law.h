@@ -55,6 +55,7 @@ namespace fe2dem::micro
     Vec<dim> f;         ///< force on j (on i: -f), applied at the contact point
     Rot<dim> couple;    ///< pure couple on j (on i: -couple), from rolling resistance
     double   fn;        ///< normal force (> 0 repulsive), for diagnostics
+    double   fn_viscous; ///< the dashpot's part of fn (0 without damping): the stress at rest leaves it out
     bool     sliding;   ///< at the Coulomb limit
   };
 
@@ -239,7 +240,8 @@ namespace fe2dem::micro
       const double      c_n = 2.0 * beta * std::sqrt(g.m_eff * kn);
       const double      fn  = f_elastic - c_n * vn;
       ContactForce<dim> out;
-      out.fn = fn;
+      out.fn         = fn;
+      out.fn_viscous = -c_n * vn;
       for (int k = 0; k < dim; ++k)
         out.f[k] = fn * g.n[k];
       out.sliding = false;
@@ -409,7 +411,7 @@ namespace fe2dem::micro
     static_assert(std::is_trivially_copyable_v<P>, "Parameters are stored as bytes in state files");
     static_assert(std::is_same_v<decltype(P::friction), double>, "Parameters::friction (mu) is read by preparations");
     static_assert(std::is_same_v<decltype(P::damping_ratio), double>,
-                  "Parameters::damping_ratio is read by the critical time step");
+                  "Parameters::damping_ratio is read by the critical time step (and > 0 turns the viscous stress on)");
     static_assert(std::is_same_v<decltype(P::rolling), RollingResistance>, "Parameters::rolling");
     static_assert(std::is_same_v<decltype(Law::parameter_entries()), std::vector<ParameterEntry<P>>>,
                   "parameter_entries() lists the prm entries");

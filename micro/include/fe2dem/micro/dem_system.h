@@ -45,7 +45,8 @@ namespace fe2dem::micro
   template <int dim>
   struct Diagnostics
   {
-    Mat<dim>    stress;                 ///< Love-Weber (+ kinetic) average stress, tension positive
+    Mat<dim>    stress;                 ///< Love-Weber (+ kinetic) average stress at rest, tension positive
+    double      viscous_stress_ratio = 0; ///< |dashpots' part of the contact stress| / |elastic part| (Frobenius)
     Mat<dim>    fabric;                 ///< F = (1/Nc) sum n (x) n over touching contacts
     double      pressure            = 0; ///< -tr(sigma)/dim, positive in compression
     std::size_t n_contacts          = 0;
@@ -137,7 +138,14 @@ namespace fe2dem::micro
     const Mat<dim>            &velocity_gradient() const { return L_; }
 
     /// Average stress of the last force pass (contact part, plus the kinetic part when asked).
-    Mat<dim> stress() const { return stress_contact_ + stress_kinetic_; }
+    /// The stress at rest: the elastic contact forces (the dashpots' part left out) plus the kinetic term
+    /// where asked. The RVE answers with it (issue 30: a lattice that relaxes at once kept the dashpot
+    /// forces of its last driving step).
+    Mat<dim> stress() const { return stress_contact_ - stress_viscous_ + stress_kinetic_; }
+    /// The stress the moving cell's boundary feels, dashpots included: what the servo controls drive.
+    Mat<dim> boundary_stress() const { return stress_contact_ + stress_kinetic_; }
+    /// The dashpots' part of the contact stress (zero without damping).
+    const Mat<dim> &viscous_stress() const { return stress_viscous_; }
     const Mat<dim> &contact_stress() const { return stress_contact_; }
     std::size_t     n_touching() const { return n_touching_; }
     unsigned long   n_rebuilds() const { return n_rebuilds_; }
@@ -197,6 +205,7 @@ namespace fe2dem::micro
       visit("search/s_ref", s_search_ref_), visit("search/H_ref", H_search_ref_), visit("search/skin", search_skin_);
       visit("step/n_refilters", n_refilters_);
       visit("step/L", L_), visit("step/stress_contact", stress_contact_), visit("step/stress_kinetic", stress_kinetic_);
+      visit("step/stress_viscous", stress_viscous_);
       visit("step/n_touching", n_touching_), visit("step/n_sliding", n_sliding_), visit("step/time", time_);
       visit("step/steps", steps_), visit("step/n_rebuilds", n_rebuilds_), visit("energy", energy_);
       visit("step/kinetic_energy", kinetic_energy_), visit("step/forces_current", forces_current_);
@@ -304,7 +313,7 @@ namespace fe2dem::micro
     double               max_displacement_sq_ = 0; ///< max |H (s - s_ref)|^2 of the last step
 
     Mat<dim>    L_ = Mat<dim>::Zero();
-    Mat<dim>    stress_contact_ = Mat<dim>::Zero(), stress_kinetic_ = Mat<dim>::Zero();
+    Mat<dim>    stress_contact_ = Mat<dim>::Zero(), stress_kinetic_ = Mat<dim>::Zero(), stress_viscous_ = Mat<dim>::Zero();
     std::size_t n_touching_ = 0, n_sliding_ = 0;
     double      time_ = 0;
     unsigned long steps_ = 0, n_rebuilds_ = 0, n_refilters_ = 0;

@@ -103,9 +103,10 @@ namespace fe2dem::micro
     bool          converged = false;
   };
 
-  /// Runs at a fixed cell until the unbalanced-force ratio is below its tolerance and the kinetic
-  /// energy below kinetic_ratio_tolerance times the elastic energy (checked every check_every steps,
-  /// first before any step), or max_steps.
+  /// Runs at a fixed cell until the unbalanced-force ratio and the dashpots' share of the contact
+  /// stress (Diagnostics::viscous_stress_ratio) are below unbalanced_tolerance and the kinetic energy
+  /// below kinetic_ratio_tolerance times the elastic energy (checked every check_every steps, first
+  /// before any step), or max_steps.
   template <int dim, class Law>
   RelaxationReport relax(DemSystem<dim, Law> &system, double unbalanced_tolerance, unsigned long max_steps,
                          unsigned check_every = 50, double kinetic_ratio_tolerance = HUGE_VAL);
