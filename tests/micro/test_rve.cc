@@ -334,7 +334,9 @@ TEST(LatticeElasticity, TheAnswerOfADampedLatticeIsItsStressAtRest)
   // + n (eps n) - (n.eps.n) n n), and the volume adds -sigma0 tr eps (sigma0 = -3 f0 L / (2 V_p) I).
   // Summed over the three directions 0, 60, 120 deg (cos^4: 9/8, sin^2 cos^2: 3/8, cos^2: 3/2) with
   // V_p = sqrt(3)/2 L^2 t (derivation of this test, after the Love-Weber stress, paper eq. 11):
-  //   C11 = (9 k_n + 3 k_t - 3 f0 / L) / (4 sqrt(3) t),  C12 = 3 (k_n - k_t + 5 f0 / L) / (4 sqrt(3) t).
+  //   C11 = (9 k_n + 3 k_t - 3 f0 / L) / (4 sqrt(3) t),  C12 = 3 (k_n - k_t + 5 f0 / L) / (4 sqrt(3) t),
+  // and for eps_xy = eps_yx = e (sum sin^2 2theta / 2: 3/4, -cos 2theta sin^2 theta: 3/4)
+  //   d sigma_xy / e = 2 C_xyxy = 3 (k_n + k_t - 3 f0 / L) / (2 sqrt(3) t) = C11 - C12 (isotropic).
   // The lattice moves affinely and its forces balance, so relaxation has nothing to do: with normal
   // damping the last driving step's dashpot forces (from L l) were in the answer, 2.7 % stiff at
   // 200 loading steps (issue 30). The answer is the stress at rest.
@@ -354,6 +356,11 @@ TEST(LatticeElasticity, TheAnswerOfADampedLatticeIsItsStressAtRest)
       const auto [C11, C12] = probed_moduli(rve, 1e-6);
       EXPECT_NEAR(C11, c11, 1e-6 * c11) << "normal damping ratio " << beta;
       EXPECT_NEAR(C12, c12, 1e-6 * c11) << "normal damping ratio " << beta;
+      Mat<2> shear = Mat<2>::Zero();
+      shear(0, 1) = shear(1, 0) = 1e-6;
+      const auto plus = rve.probe(shear), minus = rve.probe(-shear);
+      const double two_c66 = 3 * (kn + kt - 3 * f0 / L) / (2 * std::sqrt(3.0) * t);
+      EXPECT_NEAR((plus.stress(0, 1) - minus.stress(0, 1)) / 2e-6, two_c66, 1e-6 * c11) << "normal damping ratio " << beta;
       // The quasi-static criteria see the dashpots: the state the driving leaves (their share of the
       // contact stress 3.4e-4 here) is not at rest at a tolerance of 1e-4 until they have let go (one
       // check of the relaxation, 50 steps at the fixed cell).
