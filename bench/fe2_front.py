@@ -13,7 +13,7 @@ wall time with the Pareto front, and the front's stress-strain curves against th
 
 usage: bench/fe2_front.py [--quick] [--case biaxial_2d_small] [--seeds N] [--out DIR] [--fe2dem BIN]
                           [--ranks N] [--mpiexec MPIRUN] [--settings NAME,NAME]
-Full mode on biaxial_2d_small: 14 settings x 4 seeds plus the reference, about 20 minutes on 2 cores;
+Full mode on biaxial_2d_small: 14 settings x 4 seeds plus the reference, about 35 minutes on 2 cores;
 --quick: 2 load steps, 2 seeds, 2 settings and a cheaper reference, about a minute (the ctest smoke test).
 """
 import argparse
