@@ -13,7 +13,9 @@
 //   elastic_normal_force(p, r_eff, overlap)   f_n without the dashpot (unbalanced-force ratio)
 //   normal_stiffness(p, r_eff, overlap)       d f_n / d overlap (time step, affine tangent)
 //   tangential_stiffness(p, r_eff, overlap)   d f_t / d tangential displacement while sticking
-//   compute<dim, Features>(geometry, p, history, moment, dt, dissipation)   the force on j
+//   compute<dim, Features>(geometry, p, history, moment, dt, dissipation)   the force on j, with
+//                             fn_viscous, the dashpot's part of f_n (parts::normal_force sets it; the
+//                             stress at rest leaves it out; ContactLawContract checks it)
 //   elastic_energy<dim>(p, history, moment, overlap, r_eff)                  stored energy
 // WithTangentialSpring gives the History, reverse and has_rolling of a law with an incremental
 // tangential spring. check_contact_law<Law>() static_asserts all of it; a row in contact_laws.h
