@@ -265,6 +265,9 @@ def main():
         row = {"setting": name, "seeds": len(runs), "completed": len(ok)}
         for key in ("wall", "rve_cpu", "dem_steps", "newton", "cutbacks"):
             row[key + "_mean"], row[key + "_std"], _ = statistics([r[key] for r in runs])
+        if ok:  # the cost of a run that gives an answer (the means above include the failed ones)
+            row["wall_completed_mean"] = sum(r["wall"] for r in ok) / len(ok)
+            row["dem_steps_completed_mean"] = sum(r["dem_steps"] for r in ok) / len(ok)
         if len(ok) >= 2:
             curves = [curve(r, case) for r in ok]
             setting_curves[name] = curves
@@ -276,7 +279,8 @@ def main():
     front = [measured[i] for i in front_of_measured]
     for k, r in enumerate(rows):
         r["on_front"] = int(k in front)
-    keys = ["setting", "seeds", "completed", "on_front", "wall_mean", "wall_std", "rve_cpu_mean", "dem_steps_mean",
+    keys = ["setting", "seeds", "completed", "on_front", "wall_mean", "wall_std", "wall_completed_mean", "rve_cpu_mean",
+            "dem_steps_mean", "dem_steps_completed_mean",
             "newton_mean", "cutbacks_mean", "axial_bias", "axial_scatter", "axial_ci95", "lateral_error_mean",
             "lateral_error_std", "volumetric_bias", "volumetric_scatter", "volumetric_ci95"]
     ref_wall = statistics([r["wall"] for r in ref_runs])
