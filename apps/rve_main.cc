@@ -104,6 +104,9 @@ namespace
       prm.declare_entry("kinetic energy ratio tolerance", "1e-4", Patterns::Double(0), "... and kinetic/elastic below this");
       prm.declare_entry("maximum relaxation steps", "20000", Patterns::Integer(0), "strain path: relaxation cap per increment");
       prm.declare_entry("confining pressure", "1e5", Patterns::Double(0), "Pa");
+      prm.declare_entry("free shear", "false", Patterns::Bool(),
+                        "triaxial: hold the shear stresses at zero (smooth platens: the path of a homogeneous FE2 "
+                        "element) instead of the shear strains");
       prm.declare_entry("strain rate", "1", Patterns::Double(0), "1/s: axial compression rate or shear rate");
       prm.declare_entry("target strain", "0.1", Patterns::Double(0), "Axial strain or shear strain gamma at the end");
       prm.declare_entry("local damping", "0.1", Patterns::Double(0, 0.99), "Cundall damping during loading");
@@ -155,6 +158,7 @@ namespace
       prm.enter_subsection("Loading");
       program         = prm.get("program");
       loading.confining_pressure = prm.get_double("confining pressure");
+      loading.free_shear         = prm.get_bool("free shear");
       loading.strain_rate        = prm.get_double("strain rate");
       loading.target_strain      = prm.get_double("target strain");
       loading_damping            = prm.get_double("local damping");

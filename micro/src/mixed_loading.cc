@@ -20,7 +20,7 @@ namespace fe2dem::micro
   }
 
   template <int dim>
-  MixedLoading<dim> MixedLoading<dim>::triaxial(double axial_rate, double confining_pressure)
+  MixedLoading<dim> MixedLoading<dim>::triaxial(double axial_rate, double confining_pressure, bool free_shear)
   {
     MixedLoading<dim> m;
     m.strain_rate(0, 0) = axial_rate;
@@ -29,6 +29,10 @@ namespace fe2dem::micro
         m.stress_controlled(k, k) = true;
         m.target_stress(k, k)     = -confining_pressure;
       }
+    for (int a = 0; a < dim; ++a)
+      for (int b = 0; b < dim; ++b)
+        if (a != b)
+          m.stress_controlled(a, b) = free_shear; // target 0
     return m;
   }
 

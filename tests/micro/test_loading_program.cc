@@ -73,3 +73,44 @@ TEST(LoadingPrograms, TriaxialHoldsTheConfinementWhileCompressing)
   EXPECT_NEAR(axial, -1.0 * n * system.time_step(), 0.05 * n * system.time_step());
   EXPECT_NEAR(system.boundary_stress()(1, 1), -1e5, 0.05e5); // what the servo controls
 }
+
+TEST(LoadingPrograms, TriaxialWithFreeShearRelievesTheShearStress)
+{
+  // A packing sheared first (sigma_xy of about 20 % of p), then compressed slowly within its elastic range:
+  // with free shear the servo takes sigma_xy to zero by shearing the cell back; without it the cell keeps
+  // its shear and most of the shear stress.
+  for (bool free_shear : {false, true})
+    {
+      auto         system = dense_packing<2>(100, 1e5, 0.5, 5);
+      const Mat<2> H0     = system.cell().matrix();
+      Mat<2>       F      = Mat<2>::Identity();
+      for (int k = 1; k <= 200; ++k)
+        F(0, 1) = 1e-5 * k, system.advance(F * H0);
+      system.compute_forces();
+      const double shear_before = system.boundary_stress()(0, 1);
+      ASSERT_GT(std::abs(shear_before), 0.05e5) << "the pre-shear did not load the packing";
+      const Mat<2>    H1 = system.cell().matrix();
+      LoadingSettings s;
+      s.confining_pressure = 1e5, s.strain_rate = 0.2, s.free_shear = free_shear;
+      auto drive = programs::Triaxial::drive<2, LinearSpringDashpot>(s, H1);
+      double mean_shear = 0.0; // over the last 500 steps
+      for (unsigned long k = 1; k <= 1500; ++k)
+        {
+          system.advance(drive(system, k));
+          if (k > 1000)
+            system.compute_forces(), mean_shear += system.boundary_stress()(0, 1) / 500;
+        }
+      const Mat<2> F1 = system.cell().matrix() * H1.inverse();
+      if (free_shear)
+        {
+          EXPECT_LT(std::abs(mean_shear), 0.1 * std::abs(shear_before));
+          EXPECT_GT(std::abs(F1(0, 1) + F1(1, 0)), 1e-4); // the cell sheared back
+        }
+      else
+        {
+          EXPECT_GT(std::abs(mean_shear), 0.5 * std::abs(shear_before));
+          EXPECT_NEAR(F1(0, 1) + F1(1, 0), 0.0, 1e-15);
+        }
+      EXPECT_NEAR(system.boundary_stress()(1, 1), -1e5, 0.05e5);
+    }
+}

@@ -23,6 +23,7 @@ namespace fe2dem::micro
     double        strain_rate        = 1.0; ///< 1/s, axial compression or shear rate
     double        target_strain      = 0.1; ///< axial strain or shear strain gamma at the end
     unsigned long max_steps          = 1000000;
+    bool          free_shear         = false; ///< triaxial: shear stresses at zero instead of shear strains
   };
 
   /// The cell matrix of step k from the system (the force pass may run in it).
@@ -82,7 +83,7 @@ namespace fe2dem::micro
       template <int dim, class Law>
       static StepDrive<dim, Law> drive(const LoadingSettings &s, const Mat<dim> &)
       {
-        return servo<dim, Law>(MixedLoading<dim>::triaxial(-s.strain_rate, s.confining_pressure));
+        return servo<dim, Law>(MixedLoading<dim>::triaxial(-s.strain_rate, s.confining_pressure, s.free_shear));
       }
     };
 

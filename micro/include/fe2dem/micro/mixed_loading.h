@@ -28,8 +28,10 @@ namespace fe2dem::micro
 
     void validate() const;
     /// Drained triaxial (3D) or biaxial plane-strain (2D) compression along x at axial strain rate
-    /// (negative: compression), lateral normal stresses held at -confining (plane strain: zz fixed).
-    static MixedLoading triaxial(double axial_rate, double confining_pressure);
+    /// (negative: compression), lateral normal stresses held at -confining (plane strain: zz fixed);
+    /// the shear strains held at zero, or with free_shear the shear stresses (smooth platens: the path
+    /// of a homogeneous FE2 element under pressure and frictionless platens).
+    static MixedLoading triaxial(double axial_rate, double confining_pressure, bool free_shear = false);
     /// All normal stresses held at -pressure, no shear strain.
     static MixedLoading isotropic(double pressure);
   };
