@@ -2,19 +2,26 @@
 """bench/fe2_front.py: the accuracy front of an FE2 case (issue 24). Runs fe2dem on 2 ranks over its
 accuracy knobs (one at a time from the prm's settings, and pairs that interact), every setting over an
 ensemble of packing seeds, and reports for each setting its cost (wall time, RVE CPU seconds, DEM steps,
-Newton iterations, cutbacks) and its error against the reference (the finest setting, over its own
-ensemble): the bias (ensemble mean against reference mean) and the scatter (standard deviation of the
-seeds, and the 95 % confidence interval of the mean) of
+Newton iterations, cutbacks) and its error against the reference, over its own ensemble: the bias
+(ensemble mean against reference mean) and the scatter (standard deviation of the seeds, and the 95 %
+confidence interval of the mean) of
   - the axial stress-strain curve (RMS over the run, relative to the largest reference axial stress),
   - the lateral stress against its applied value (largest relative difference over the run),
   - the volumetric strain curve (RMS over the run, relative to the largest reference volumetric strain).
+The reference is the finest FE2 setting (biaxial_2d_small), or, for the homogeneous one-element case,
+fe2dem-rve driving the same packing along the same path slowly: then the errors are also paired, seed by
+seed (each run against its own packing's path), which removes the packings' scatter from the error.
 Writes front.csv (one row per setting), curves.csv (every run's curve) and two PNG plots: error against
-wall time with the Pareto front, and the front's stress-strain curves against the reference band.
+cost with the Pareto front, and the front's stress-strain curves against the reference band.
+--rve-sizes N,N,...: instead, how the reference (or --size-setting) moves with the RVE size, over the
+ensemble: rve_size.csv and rve_size.png.
 
-usage: bench/fe2_front.py [--quick] [--case biaxial_2d_small] [--seeds N] [--out DIR] [--fe2dem BIN]
-                          [--ranks N] [--mpiexec MPIRUN] [--settings NAME,NAME]
-Full mode on biaxial_2d_small: 14 settings x 4 seeds plus the reference, about 35 minutes on 2 cores;
---quick: 2 load steps, 2 seeds, 2 settings and a cheaper reference, about a minute (the ctest smoke test).
+usage: bench/fe2_front.py [--quick] [--case CASE] [--seeds N] [--out DIR] [--fe2dem BIN] [--fe2dem-rve BIN]
+                          [--ranks N] [--mpiexec MPIRUN] [--settings NAME,NAME] [--rve-sizes N,N [--size-setting NAME]]
+Times on 2 cores: biaxial_2d_small 14 settings x 4 seeds plus the reference, about 35 minutes;
+homogeneous_2d 15 settings x 6 seeds, 3 minutes; biaxial_2d_medium (to 1.6 %) 3 settings x 4 seeds plus the
+reference, about an hour; --quick: 2 load steps, 2 seeds, 2-3 settings and a
+cheaper reference, under a minute (the ctest smoke test).
 """
 import argparse
 import csv
@@ -67,6 +74,60 @@ CASES = {
             "settings": ["prm defaults", "affine tangent"],
         },
     },
+    # 128 RVEs of 200 disks (one packing per Gauss point), to 1.6 % axial strain (8 of its 50 steps, up to
+    # its peak): the settings that matter there, over its own reference
+    "biaxial_2d_medium": {
+        "prm": "prm/fe2/biaxial_2d_medium.prm",
+        "axial": "yy", "lateral": "xx", "lateral_applied": -1e5,
+        "base": {("Time", "end time"): "0.16", ("Output", "checkpoint every"): "0"},
+        "reference": dem(loading_steps="4000", unbalanced_force_tolerance="3e-4", kinetic_energy_ratio_tolerance="1e-6"),
+        "settings": {
+            "prm defaults": {},
+            "modified newton": dem(tangent="modified newton"),
+            "modified newton + loading 1000": dem(tangent="modified newton", loading_steps="1000"),
+        },
+    },
+    # One element, the same packing at every Gauss point: the macro solution is homogeneous, so the
+    # reference is fe2dem-rve's biaxial program on that packing (same seed, same preparation), driven
+    # slowly (inertial number 3e-5) and resolved finely; the errors are paired seed by seed.
+    "homogeneous_2d": {
+        "prm": "prm/fe2/homogeneous_2d.prm",
+        "axial": "xx", "lateral": "yy", "lateral_applied": -1e5,
+        "rve_reference": {
+            "prm": "prm/rve/biaxial_2d.prm",
+            "overrides": {("Packing", "number of particles"): "100", ("Loading", "strain rate"): "0.1",
+                          ("Loading", "target strain"): "0.031", ("Loading", "free shear"): "true",
+                          ("Output", "every"): "20"},
+        },
+        "grid": [-0.03 * k / 8 for k in range(9)],
+        "cost": "dem_steps",  # a run's wall time here is mostly mpirun's start
+        "quick": {
+            "base": {("Time", "end time"): "0.25"},
+            "grid": [-0.03 * k / 8 for k in range(3)],
+            "settings": ["fe2dem-rve at twice the rate", "prm defaults", "affine tangent"],
+        },
+        "settings": {
+            # the reference's own error: the same path at twice the rate (a path-sensitive 100-disk packing
+            # never retraces a path exactly; this is the floor of the paired error)
+            "fe2dem-rve at twice the rate": {"rve": {("Loading", "strain rate"): "0.2"}},
+            "prm defaults": {},
+            "full newton": dem(tangent="full newton"),
+            "affine tangent": dem(tangent="affine"),
+            "central differences": dem(finite_differences="central"),
+            "probe 3e-4": dem(probe_size="3e-4"),
+            "loading steps 500": dem(loading_steps="500"),
+            "loading steps 2000": dem(loading_steps="2000"),
+            "unbalanced 3e-3": dem(unbalanced_force_tolerance="3e-3"),
+            "unbalanced 3e-4": dem(unbalanced_force_tolerance="3e-4"),
+            "macro step 0.25": {("Time", "initial step"): "0.25", ("Time", "maximum step"): "0.25"},
+            "Newton 3e-2": {("Newton", "residual tolerance"): "3e-2", ("Newton", "displacement tolerance"): "3e-2"},
+            "Newton 3e-3": {("Newton", "residual tolerance"): "3e-3", ("Newton", "displacement tolerance"): "3e-3"},
+            "loading 500 + unbalanced 3e-3": dem(loading_steps="500", unbalanced_force_tolerance="3e-3"),
+            "Newton 3e-2 + unbalanced 3e-3": {**dem(unbalanced_force_tolerance="3e-3"),
+                                              ("Newton", "residual tolerance"): "3e-2",
+                                              ("Newton", "displacement tolerance"): "3e-2"},
+        },
+    },
 }
 
 
@@ -79,14 +140,16 @@ def override_block(overrides):
     return "\n".join(lines) + "\n"
 
 
-def run_fe2(args, case, overrides, seed, folder):
-    """One fe2dem run; returns its history rows and cost figures."""
+def run_fe2(args, case, overrides, seed, folder, n_particles=None):
+    """One fe2dem run; returns its curve and cost figures."""
     os.makedirs(folder, exist_ok=True)
     prm = os.path.join(folder, "case.prm")
     text = open(os.path.join(REPO, case["prm"])).read()
     all_overrides = {**case.get("base", {}), **overrides, ("Material", "DEM RVE", "seed"): str(seed),
                      ("Output", "folder"): folder, ("Output", "fields"): "false",
                      ("Output", "checkpoint at end"): "false"}
+    if n_particles:
+        all_overrides[("Material", "DEM RVE", "number of particles")] = str(n_particles)
     open(prm, "w").write(text + "\n# bench/fe2_front.py overrides\n" + override_block(all_overrides))
     env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
     start = time.time()
@@ -97,16 +160,37 @@ def run_fe2(args, case, overrides, seed, folder):
     rows = list(csv.DictReader(open(os.path.join(folder, "history.csv")))) if os.path.exists(
         os.path.join(folder, "history.csv")) else []
     total = lambda c: sum(float(r[c]) for r in rows[1:]) if rows and c in rows[0] else float("nan")
-    return {"rc": rc, "rows": rows, "wall": wall, "rve_cpu": total("point_seconds_total"), "dem_steps": total("dem_steps"),
-            "newton": total("newton_iterations"), "cutbacks": total("cutbacks"),
-            "completed": rc == 0 and rows and abs(float(rows[-1]["load_factor"]) - 1) < 1e-9}
-
-
-def curve(run, case):
-    """(axial strain, axial stress, lateral stress, volumetric strain) per converged step."""
     a, l = case["axial"], case["lateral"]
-    return [(float(r["strain_" + a]), float(r["stress_" + a]), float(r["stress_" + l]),
-             float(r["strain_xx"]) + float(r["strain_yy"])) for r in run["rows"]]
+    # (axial strain, axial stress, lateral stress, volumetric strain) per converged step
+    points = [(float(r["strain_" + a]), float(r["stress_" + a]), float(r["stress_" + l]),
+               float(r["strain_xx"]) + float(r["strain_yy"])) for r in rows]
+    return {"rc": rc, "curve": points, "wall": wall, "rve_cpu": total("point_seconds_total"), "dem_steps": total("dem_steps"),
+            "newton": total("newton_iterations"), "cutbacks": total("cutbacks"),
+            "completed": bool(rc == 0 and rows and abs(float(rows[-1]["load_factor"]) - 1) < 1e-9)}
+
+
+def run_rve(args, case, seed, folder, n_particles=None, extra=None):
+    """One fe2dem-rve run on the case's homogeneous path (its rve_reference); returns its curve and cost."""
+    spec = case["rve_reference"]
+    os.makedirs(folder, exist_ok=True)
+    prm = os.path.join(folder, "case.prm")
+    overrides = {**spec["overrides"], **(extra or {}), ("Packing", "seed"): str(seed), ("Output", "folder"): folder}
+    if n_particles:
+        overrides[("Packing", "number of particles")] = str(n_particles)
+    open(prm, "w").write(open(os.path.join(REPO, spec["prm"])).read() + "\n# bench/fe2_front.py overrides\n" +
+                         override_block(overrides))
+    start = time.time()
+    with open(os.path.join(folder, "log.txt"), "w") as log:
+        rc = subprocess.call([args.fe2dem_rve, prm], stdout=log, stderr=subprocess.STDOUT)
+    wall = time.time() - start
+    path = os.path.join(folder, "rve.csv")
+    rows = list(csv.DictReader(l for l in open(path) if not l.startswith("#"))) if os.path.exists(path) else []
+    a, l = case["axial"], case["lateral"]
+    points = [(float(r["eps_" + a]), float(r["sigma_" + a]), float(r["sigma_" + l]), float(r["ev"])) for r in rows]
+    target = min(case["grid"])  # the program's target is a logarithmic strain, rve.csv's strain sym(F) - I
+    return {"rc": rc, "curve": points, "wall": wall, "rve_cpu": wall, "dem_steps": float(rows[-1]["step"]) if rows else 0.0,
+            "newton": float("nan"), "cutbacks": float("nan"),
+            "completed": bool(rc == 0 and points and min(p[0] for p in points) <= 0.999 * target)}
 
 
 def interpolate(points, x):
@@ -131,8 +215,10 @@ def statistics(values):
     return mean, std, T975.get(n - 1, 1.96) * std / math.sqrt(n) if n > 1 else float("nan")
 
 
-def errors(curves, reference, grid, case):
-    """Bias, scatter and confidence interval of the three errors of an ensemble against the reference."""
+def errors(curves, reference, grid, case, pairs=None):
+    """Bias, scatter and confidence interval of the three errors of an ensemble against the reference; with
+    pairs (a setting's curve and the reference curve of the same packing seed), also the paired error: the
+    mean over the seeds of each seed's error against its own reference, free of the packings' scatter."""
     ref_axial, ref_vol = mean_curve(reference, 1, grid), mean_curve(reference, 3, grid)
     axial_scale = max(abs(v) for v in ref_axial)
     vol_scale = max(max(abs(v) for v in ref_vol), 1e-12)
@@ -148,6 +234,9 @@ def errors(curves, reference, grid, case):
         out[name + "_ci95"] = T975.get(len(curves) - 1, 1.96) * out[name + "_scatter"] / math.sqrt(len(curves)) \
             if len(curves) > 1 else float("nan")
         out[name + "_error_per_seed_mean"] = sum(per_seed) / len(per_seed)
+        if pairs and len(pairs) >= 2:
+            paired = [rms(mean_curve([cv], column, grid), mean_curve([rv], column, grid), scale) for cv, rv in pairs]
+            out[name + "_paired"], _, out[name + "_paired_ci95"] = statistics(paired)
     applied = case["lateral_applied"]
     # from the first solved step on (the initial state is the RVEs' preparation, not a macro equilibrium)
     lateral = [max(abs(c[2] - applied) for c in cv[1:]) / abs(applied) for cv in curves]
@@ -161,27 +250,35 @@ def pareto(points):
             if not any((c2 <= c and e2 <= e) and (c2 < c or e2 < e) for j, (c2, e2) in enumerate(points) if j != i)]
 
 
-def plot(out, rows, reference_curves, setting_curves, grid, front):
+def plot(out, rows, reference_curves, setting_curves, grid, front, error, cost, floor=None):
+    """front.png: error against cost, every setting with the 95 % CI of its error, the Pareto front drawn;
+    curves.png: the front's mean stress-strain curves against the reference's band."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    finite = lambda v: v if v == v else None
+    ci = error + "_ci95" if error.endswith("_paired") else "axial_ci95"
     fig, ax = plt.subplots(figsize=(7, 5))
     for k, r in enumerate(rows):
-        ax.errorbar(r["wall_mean"], max(r["axial_bias"], 1e-6), yerr=r["axial_ci95"] if r["axial_ci95"] == r["axial_ci95"] else None,
-                    xerr=r["wall_std"] if r["wall_std"] == r["wall_std"] else None, fmt="o" if k in front else "x", capsize=3)
-        ax.annotate(r["setting"], (r["wall_mean"], max(r["axial_bias"], 1e-6)), fontsize=7, xytext=(3, 3),
+        ax.errorbar(r[cost + "_mean"], max(r[error], 1e-6), yerr=finite(r[ci]),
+                    xerr=finite(r[cost + "_std"]), fmt="o" if k in front else "x", capsize=3)
+        ax.annotate(r["setting"], (r[cost + "_mean"], max(r[error], 1e-6)), fontsize=7, xytext=(3, 3),
                     textcoords="offset points")
-    f = sorted((rows[k]["wall_mean"], max(rows[k]["axial_bias"], 1e-6)) for k in front)
+    f = sorted((rows[k][cost + "_mean"], max(rows[k][error], 1e-6)) for k in front)
     ax.plot([p[0] for p in f], [p[1] for p in f], "-", color="gray", label="Pareto front")
+    if floor is not None:
+        ax.axhline(floor[1], ls="--", color="C3", label=floor[0])
     scatter = [r["axial_scatter"] for r in rows if r["axial_scatter"] == r["axial_scatter"]]
     if scatter:
         ax.axhline(sum(scatter) / len(scatter), ls=":", color="k", label="ensemble scatter (mean)")
     ax.set_xscale("log")
     ax.set_yscale("log")
-    ax.set_xlabel("wall time per run [s] (2 ranks)")
-    ax.set_ylabel("axial stress bias against the reference (RMS / max)")
-    ax.set_title("FE2 accuracy front (error bars: 95 % CI of the ensemble mean)")
+    ax.set_xlabel({"wall": "wall time per run [s] (2 ranks)", "dem_steps": "DEM steps per run (all RVEs)"}[cost])
+    ax.set_ylabel("axial stress error (RMS / max)")
+    ax.set_title("FE2 accuracy front: " + ("paired error against the same packing's fe2dem-rve path"
+                                           if error == "axial_paired" else "bias of the ensemble mean") +
+                 "\n(error bars: 95 % CI of the mean; cost: mean and std over the seeds)", fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
@@ -208,6 +305,79 @@ def plot(out, rows, reference_curves, setting_curves, grid, front):
     fig.savefig(os.path.join(out, "curves.png"), dpi=120)
 
 
+def rve_size_study(args, case, seeds, out, ensemble, rve_reference):
+    """How the reference moves with the RVE size: the ensemble mean and scatter of the axial and volumetric
+    curves and of the peak stress per particle number, each size's bias against the largest size's mean.
+    Writes rve_size.csv and rve_size.png."""
+    sizes = [int(v) for v in args.rve_sizes.split(",")]
+    name = args.size_setting
+    if name != "reference" and name not in case["settings"]:
+        sys.exit(f"--size-setting: unknown {name!r}; known: reference, {list(case['settings'])}")
+    overrides = case["reference"] if name == "reference" and not rve_reference else case["settings"].get(name, {})
+    use_rve = rve_reference and name == "reference"
+    results = {}
+    for n in sizes:
+        print(f"fe2_front {args.case}: RVE size {n}, {name}, {seeds} seeds", flush=True)
+        runs = ensemble(f"size {n} {name}", overrides, rve=use_rve, n_particles=n)
+        results[n] = runs
+    done = {n: [r["curve"] for r in runs if r["completed"]] for n, runs in results.items()}
+    largest = max((n for n in sizes if len(done[n]) >= 2), default=None)
+    if largest is None:
+        sys.exit("fe2_front: no RVE size has 2 completed runs")
+    end = max(min(c[0] for c in cv) for cv in done[largest])  # compression: the least compressed end
+    grid = case.get("grid") if not use_rve else [end * k / 60 for k in range(61)]
+    grid = grid or sorted({round(c[0], 12) for c in done[largest][0]})
+    ref_axial = mean_curve(done[largest], 1, grid)
+    scale = max(abs(v) for v in ref_axial)
+    rows = []
+    for n in sizes:
+        row = {"n_particles": n, "seeds": len(results[n]), "completed": len(done[n])}
+        row["wall_mean"], row["wall_std"], _ = statistics([r["wall"] for r in results[n]])
+        if len(done[n]) >= 2:
+            peaks = [max(-interpolate([(c[0], c[1]) for c in cv], x) for x in grid) for cv in done[n]]
+            row["peak_mean"], row["peak_std"], row["peak_ci95"] = statistics(peaks)
+            ends = [-interpolate([(c[0], c[1]) for c in cv], min(grid)) for cv in done[n]]
+            row["end_stress_mean"], row["end_stress_std"], _ = statistics(ends)
+            vols = [interpolate([(c[0], c[3]) for c in cv], min(grid)) for cv in done[n]]
+            row["end_volumetric_mean"], row["end_volumetric_std"], _ = statistics(vols)
+            e = errors(done[n], done[largest], grid, dict(case, lateral_applied=case["lateral_applied"]))
+            row["axial_bias_vs_largest"] = e["axial_bias"]
+            row["axial_scatter"], row["axial_ci95"] = e["axial_scatter"], e["axial_ci95"]
+        rows.append(row)
+    keys = ["n_particles", "seeds", "completed", "wall_mean", "wall_std", "peak_mean", "peak_std", "peak_ci95",
+            "end_stress_mean", "end_stress_std", "end_volumetric_mean", "end_volumetric_std", "axial_bias_vs_largest",
+            "axial_scatter", "axial_ci95"]
+    with open(os.path.join(out, "rve_size.csv"), "w") as f:
+        f.write(f"# bench/fe2_front.py {' '.join(sys.argv[1:])}: case {args.case}, setting {name}"
+                f"{' (fe2dem-rve)' if use_rve else ''}, {seeds} seeds; stresses in Pa, compression positive; "
+                f"bias and scatter relative to the largest size's peak\n")
+        w = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore", restval="nan")
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: (f"{v:.4g}" if isinstance(v, float) else v) for k, v in r.items()})
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(7, 5))
+    for n in sizes:
+        if len(done[n]) < 2:
+            continue
+        m = mean_curve(done[n], 1, grid)
+        sd = [statistics([interpolate([(c[0], c[1]) for c in cv], x) for cv in done[n]])[1] for x in grid]
+        line, = ax.plot([-x * 100 for x in grid], [-v / 1e3 for v in m], label=f"{n} particles ({len(done[n])} seeds)")
+        ax.fill_between([-x * 100 for x in grid], [-(v - d) / 1e3 for v, d in zip(m, sd)],
+                        [-(v + d) / 1e3 for v, d in zip(m, sd)], color=line.get_color(), alpha=0.2)
+    ax.set_xlabel("axial strain [%] (compression)")
+    ax.set_ylabel("axial stress [kPa] (compression)")
+    ax.set_title(f"{args.case}: {name} against RVE size\n(band: mean +- std of the seeds)", fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "rve_size.png"), dpi=120)
+    print(f"fe2_front: RVE-size study; {out}/rve_size.csv, rve_size.png")
+    return 0
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--case", default="biaxial_2d_small", choices=sorted(CASES))
@@ -217,18 +387,24 @@ def main():
     p.add_argument("--fe2dem", default=os.path.join(REPO, "build", "bin", "fe2dem"))
     p.add_argument("--ranks", type=int, default=2)
     p.add_argument("--mpiexec", default="mpirun")
+    p.add_argument("--fe2dem-rve", default=os.path.join(REPO, "build", "bin", "fe2dem-rve"))
     p.add_argument("--settings", default=None, help="comma-separated names (default: all, or the quick set)")
+    p.add_argument("--rve-sizes", default=None,
+                   help="comma-separated particle numbers: instead of the front, the RVE-size study of the reference "
+                        "(or of --size-setting) over the ensemble")
+    p.add_argument("--size-setting", default="reference", help="the setting of the RVE-size study")
     args = p.parse_args()
     case = dict(CASES[args.case])
     seeds = args.seeds or (2 if args.quick else 4)
     if seeds < 2:
         sys.exit("--seeds: at least 2 (the scatter needs an ensemble)")
-    reference = case["reference"]
+    reference = case.get("reference", {})
     names = list(case["settings"])
     if args.quick:
         case["base"] = case["quick"]["base"]
-        reference = case["quick"]["reference"]
+        reference = case["quick"].get("reference", reference)
         names = case["quick"]["settings"]
+        case["grid"] = case["quick"].get("grid", case.get("grid"))
     if args.settings:
         names = args.settings.split(",")
     unknown = [n for n in names if n not in case["settings"]]
@@ -239,26 +415,34 @@ def main():
     if not os.access(args.fe2dem, os.X_OK):
         sys.exit(f"--fe2dem: {args.fe2dem} is not an executable (build it: scripts/setup)")
 
-    def ensemble(label, overrides):
+    def ensemble(label, overrides, rve=False, n_particles=None):
         runs = []
         for s in range(1, seeds + 1):
             folder = os.path.join(out, "runs", label.replace(" ", "_").replace("+", "and"), f"seed{s}")
             shutil.rmtree(folder, ignore_errors=True)
-            r = run_fe2(args, case, overrides, s, folder)
+            if rve or "rve" in overrides:
+                r = run_rve(args, case, s, folder, n_particles, overrides.get("rve"))
+            else:
+                r = run_fe2(args, case, overrides, s, folder, n_particles)
+            r["seed"] = s
             print(f"  {label}, seed {s}: {'completed' if r['completed'] else 'NOT completed (rc %d)' % r['rc']}, "
                   f"{r['wall']:.1f} s, {r['dem_steps']:.3g} DEM steps, {r['newton']:.0f} Newton iterations", flush=True)
             runs.append(r)
         return runs
 
-    print(f"fe2_front {args.case}: reference over {seeds} seeds", flush=True)
-    ref_runs = ensemble("reference", reference)
+    rve_reference = "rve_reference" in case
+    if args.rve_sizes:
+        return rve_size_study(args, case, seeds, out, ensemble, rve_reference)
+    print(f"fe2_front {args.case}: reference over {seeds} seeds" + (" (fe2dem-rve)" if rve_reference else ""), flush=True)
+    ref_runs = ensemble("reference", reference, rve=rve_reference)
     ref_ok = [r for r in ref_runs if r["completed"]]
     if len(ref_ok) < 2:
         sys.exit("fe2_front: fewer than 2 reference runs completed; see " + os.path.join(out, "runs", "reference"))
-    reference_curves = [curve(r, case) for r in ref_ok]
-    grid = sorted({round(c[0], 12) for c in reference_curves[0]})
+    reference_curves = [r["curve"] for r in ref_ok]
+    reference_by_seed = {r["seed"]: r["curve"] for r in ref_ok}
+    grid = case.get("grid") or sorted({round(c[0], 12) for c in reference_curves[0]})
     rows, setting_curves = [], {}
-    curve_rows = [("reference", i + 1, *c) for i, cv in enumerate(reference_curves) for c in cv]
+    curve_rows = [("reference", r["seed"], *c) for r in ref_ok for c in r["curve"]]
     for name in names:
         runs = ensemble(name, case["settings"][name])
         ok = [r for r in runs if r["completed"]]
@@ -269,20 +453,28 @@ def main():
             row["wall_completed_mean"] = sum(r["wall"] for r in ok) / len(ok)
             row["dem_steps_completed_mean"] = sum(r["dem_steps"] for r in ok) / len(ok)
         if len(ok) >= 2:
-            curves = [curve(r, case) for r in ok]
+            curves = [r["curve"] for r in ok]
             setting_curves[name] = curves
-            row.update(errors(curves, reference_curves, grid, case))
-            curve_rows += [(name, i + 1, *c) for i, cv in enumerate(curves) for c in cv]
+            pairs = [(r["curve"], reference_by_seed[r["seed"]]) for r in ok if r["seed"] in reference_by_seed] \
+                if rve_reference else None
+            row.update(errors(curves, reference_curves, grid, case, pairs))
+            curve_rows += [(name, r["seed"], *c) for r in ok for c in r["curve"]]
         rows.append(row)
-    measured = [k for k, r in enumerate(rows) if "axial_bias" in r]
-    front_of_measured = pareto([(rows[k]["wall_mean"], rows[k]["axial_bias"]) for k in measured])
+    # the front is over the FE2 settings; a setting that reruns the reference ("rve") is its error floor
+    error = "axial_paired" if rve_reference else "axial_bias"
+    cost = case.get("cost", "wall")
+    floors = [(rows[k]["setting"], rows[k][error]) for k, n in enumerate(names)
+              if "rve" in case["settings"][n] and error in rows[k]]
+    measured = [k for k, r in enumerate(rows) if error in r and "rve" not in case["settings"][names[k]]]
+    front_of_measured = pareto([(rows[k][cost + "_mean"], rows[k][error]) for k in measured])
     front = [measured[i] for i in front_of_measured]
     for k, r in enumerate(rows):
         r["on_front"] = int(k in front)
     keys = ["setting", "seeds", "completed", "on_front", "wall_mean", "wall_std", "wall_completed_mean", "rve_cpu_mean",
             "dem_steps_mean", "dem_steps_completed_mean",
             "newton_mean", "cutbacks_mean", "axial_bias", "axial_scatter", "axial_ci95", "lateral_error_mean",
-            "lateral_error_std", "volumetric_bias", "volumetric_scatter", "volumetric_ci95"]
+            "lateral_error_std", "volumetric_bias", "volumetric_scatter", "volumetric_ci95"] + \
+        (["axial_paired", "axial_paired_ci95", "volumetric_paired", "volumetric_paired_ci95"] if rve_reference else [])
     ref_wall = statistics([r["wall"] for r in ref_runs])
     with open(os.path.join(out, "front.csv"), "w") as f:
         f.write(f"# bench/fe2_front.py {' '.join(sys.argv[1:])}: case {args.case}, {seeds} seeds, reference wall "
@@ -296,7 +488,9 @@ def main():
         for c in curve_rows:
             f.write(",".join(str(v) for v in c) + "\n")
     if measured:
-        plot(out, [rows[k] for k in measured], reference_curves, setting_curves, grid, front_of_measured)
+        plot(out, [rows[k] for k in measured], reference_curves, setting_curves,
+             [grid[0] + (grid[-1] - grid[0]) * k / 60 for k in range(61)] if rve_reference else grid, front_of_measured,
+             error, cost, floors[0] if floors else None)
     print(f"fe2_front: {len(measured)} of {len(rows)} settings measured; {out}/front.csv, curves.csv, front.png, curves.png")
     return 0 if measured else 1
 

@@ -48,7 +48,8 @@ add_test(NAME fe2.end-to-end
 add_test(NAME fe2.restart
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/fe2dem_restart.sh $<TARGET_FILE:fe2dem> ${MPIEXEC_EXECUTABLE} ${CMAKE_SOURCE_DIR}/prm)
 add_test(NAME bench.fe2-front-quick
-         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/fe2_front_quick.sh ${CMAKE_SOURCE_DIR} $<TARGET_FILE:fe2dem> ${MPIEXEC_EXECUTABLE})
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/fe2_front_quick.sh ${CMAKE_SOURCE_DIR} $<TARGET_FILE:fe2dem> ${MPIEXEC_EXECUTABLE}
+                 $<TARGET_FILE:fe2dem-rve>)
 # scripts/shear-band on synthetic band fields (Debian's python3 carries python3-vtk9)
 add_test(NAME scripts.shear-band
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/shear_band.py ${CMAKE_SOURCE_DIR}/scripts
