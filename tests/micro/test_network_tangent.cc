@@ -1,0 +1,133 @@
+// The contact network's relaxed tangent (micro/network_tangent.h): against a closed form on a lattice
+// with pre-stress, against central finite differences of relaxed RVE answers on random packings.
+#include "test_helpers.h"
+
+#include <fe2dem/micro/network_tangent.h>
+#include <fe2dem/micro/rve.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace fe2dem::micro;
+using namespace fe2dem::micro::testing;
+
+namespace
+{
+  /// 8 disks of radius r on a hexagonal lattice of spacing L (2 columns, 4 rows, periodic).
+  Packing<2> hexagonal_8(double r, double L)
+  {
+    Packing<2> p;
+    Mat<2>     H;
+    H << 2 * L, 0, 0, 4 * L * std::sqrt(3.0) / 2;
+    p.cell = PeriodicCell<2>(H);
+    for (int row = 0; row < 4; ++row)
+      for (int col = 0; col < 2; ++col)
+        {
+          p.x.push_back(Vec<2>((col + 0.5 * (row % 2) + 0.25) * L, (row + 0.5) * L * std::sqrt(3.0) / 2));
+          p.radius.push_back(r);
+        }
+    return p;
+  }
+
+  template <int dim>
+  int at(int a, int b, int e, int f)
+  {
+    return ((a * dim + b) * dim + e) * dim + f;
+  }
+} // namespace
+
+TEST(NetworkTangent, TheHexagonalLatticeGivesTheClosedFormWithItsPrestress)
+{
+  // The closed forms of LatticeElasticity.TheAnswerOfADampedLatticeIsItsStressAtRest (derived there from
+  // the Love-Weber stress at F = I + eps): the lattice moves affinely, so relaxed = locked.
+  const double r = 1e-3, L = 2 * r * (1 - 1e-3), kn = 1e6, kt = 0.5e6, t = 2e-3, f0 = kn * (2 * r - L);
+  const double c11 = (9 * kn + 3 * kt - 3 * f0 / L) / (4 * std::sqrt(3.0) * t);
+  const double c12 = 3 * (kn - kt + 5 * f0 / L) / (4 * std::sqrt(3.0) * t);
+  const double two_c66 = 3 * (kn + kt - 3 * f0 / L) / (2 * std::sqrt(3.0) * t);
+  const auto   p = hexagonal_8(r, L);
+  LinearSpringDashpot::Parameters law;
+  law.kn = kn, law.kt = kt, law.friction = 0.5;
+  DemSystem<2, LinearSpringDashpot> lattice(p.cell, p.x, p.radius, law, integration(1e-6, t));
+  const auto nt = network_tangent(lattice);
+  ASSERT_TRUE(nt.ok) << nt.failure;
+  EXPECT_EQ(nt.n_contacts, 24u);
+  EXPECT_EQ(nt.n_sliding, 0u);
+  for (const auto *tangent : {&nt.relaxed, &nt.locked})
+    {
+      const auto C = strain_tangent<2>(*tangent, Mat<2>::Identity());
+      EXPECT_NEAR(C[at<2>(0, 0, 0, 0)], c11, 1e-9 * c11);
+      EXPECT_NEAR(C[at<2>(1, 1, 1, 1)], c11, 1e-9 * c11);
+      EXPECT_NEAR(C[at<2>(0, 0, 1, 1)], c12, 1e-9 * c11);
+      EXPECT_NEAR(C[at<2>(1, 1, 0, 0)], c12, 1e-9 * c11);
+      EXPECT_NEAR(2 * C[at<2>(0, 1, 0, 1)], two_c66, 1e-9 * c11);
+      EXPECT_NEAR(C[at<2>(0, 0, 0, 1)], 0.0, 1e-9 * c11);
+    }
+}
+
+namespace
+{
+  /// Largest difference between the relaxed (and the locked) network tangent and central differences of
+  /// the RVE's relaxed answers to +-h of each symmetric strain component, relative to the largest modulus.
+  template <int dim>
+  std::pair<double, double> relaxed_against_probes(DemSystem<dim, LinearSpringDashpot> system, double h,
+                                                   NetworkTangent<dim> &nt)
+  {
+    relax(system, 1e-10, 400000);
+    system.zero_velocities();
+    nt = network_tangent(system);
+    EXPECT_TRUE(nt.ok) << nt.failure;
+    const auto   C = strain_tangent<dim>(nt.relaxed, system.cell().deformation());
+    const auto   C_locked = strain_tangent<dim>(nt.locked, system.cell().deformation());
+    RveParameters rp;
+    rp.loading_steps = 200, rp.unbalanced_tolerance = 1e-10, rp.kinetic_ratio_tolerance = 1e-16;
+    rp.max_relaxation_steps = 400000;
+    const Rve<dim, LinearSpringDashpot> rve(system, rp);
+    double largest = 0.0, worst = 0.0, worst_locked = 0.0;
+    for (int k = 0; k < dim * dim; ++k)
+      largest = std::max(largest, std::abs(C[k * (dim * dim) + k]));
+    for (int g = 0; g < dim; ++g)
+      for (int e = g; e < dim; ++e)
+        {
+          Mat<dim> strain = Mat<dim>::Zero();
+          strain(g, e) = strain(e, g) = h;
+          const auto plus = rve.probe(strain), minus = rve.probe(-strain);
+          EXPECT_EQ(plus.status, RveStatus::converged) << plus.message;
+          EXPECT_EQ(minus.status, RveStatus::converged) << minus.message;
+          for (int a = 0; a < dim; ++a)
+            for (int b = 0; b < dim; ++b)
+              {
+                const double probed = (plus.stress(a, b) - minus.stress(a, b)) / (2 * h);
+                const double factor = g == e ? 1.0 : 2.0;
+                worst = std::max(worst, std::abs(probed - factor * C[at<dim>(a, b, g, e)]));
+                worst_locked = std::max(worst_locked, std::abs(probed - factor * C_locked[at<dim>(a, b, g, e)]));
+              }
+        }
+    std::printf("network tangent against central differences (h = %g), of the largest modulus: relaxed %.3g, "
+                "locked %.3g\n", h, worst / largest, worst_locked / largest);
+    return {worst / largest, worst_locked / largest};
+  }
+} // namespace
+
+TEST(NetworkTangent, ARandomPackingWithoutSlidingGivesTheProbedTangent2D)
+{
+  // Friction high enough that no contact slides within the probe: the relaxed answer is the linear
+  // response of the network, which the condensation gives (paper eq. 42)
+  auto system = dense_packing<2>(60, 1e5, 10.0, 7);
+  NetworkTangent<2> nt;
+  const auto [relaxed, locked] = relaxed_against_probes<2>(system, 1e-6, nt);
+  EXPECT_EQ(nt.n_sliding, 0u);
+  EXPECT_GT(nt.n_free, 0u); // rattlers, left out
+  EXPECT_LT(relaxed, 1e-6);
+  EXPECT_GT(locked, 0.1); // the particles' relaxation is most of the answer
+}
+
+TEST(NetworkTangent, ARandomPackingWithoutSlidingGivesTheProbedTangent3D)
+{
+  auto system = dense_packing<3>(60, 1e5, 10.0, 11);
+  NetworkTangent<3> nt;
+  const auto [relaxed, locked] = relaxed_against_probes<3>(system, 1e-6, nt);
+  EXPECT_EQ(nt.n_sliding, 0u);
+  EXPECT_LT(relaxed, 1e-6);
+  EXPECT_GT(locked, 0.1);
+}
