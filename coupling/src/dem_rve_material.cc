@@ -1,4 +1,5 @@
 #include <fe2dem/coupling/dem_rve_material.h>
+#include <fe2dem/micro/network_tangent.h>
 #include <fe2dem/micro/packing.h>
 #include <fe2dem/micro/packing_file.h>
 #include <fe2dem/micro/state_bytes.h>
@@ -83,6 +84,19 @@ namespace fe2dem::coupling
     const auto a = convert(rve_.apply_strain(to_matrix<dim>(strain)));
     trial_steps_ = a.work;
     return a;
+  }
+
+  template <int dim, class Law>
+  std::optional<Tensor4<dim>> DemPoint<dim, Law>::relaxed_tangent() const
+  {
+    micro::DemSystem<dim, Law> state = rve_.trial(); // the force pass it may need runs on the copy
+    const auto                 network = micro::network_tangent(state);
+    if (!network.ok)
+      return std::nullopt;
+    // the cell is driven to F = I + eps (exp(eps): the same to first order, F = I taken)
+    const micro::Mat<dim> F =
+      rve_.parameters().exponential_map ? micro::Mat<dim>::Identity() : state.cell().deformation();
+    return Tensor4<dim>(micro::strain_tangent<dim>(network.relaxed, F));
   }
 
   template <int dim, class Law>

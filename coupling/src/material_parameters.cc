@@ -176,10 +176,13 @@ namespace fe2dem::coupling
     prm.declare_entry("unbalanced force tolerance", "0.01", Double(0), "relaxation ends below this unbalanced-force ratio ...");
     prm.declare_entry("kinetic energy ratio tolerance", "1e-4", Double(0), "... and kinetic/elastic energy below this");
     prm.declare_entry("maximum relaxation steps", "20000", Integer(0), "relaxation cap per evaluation (then 'not converged')");
-    prm.declare_entry("tangent", "full newton", Selection("full newton|modified newton|affine"),
+    prm.declare_entry("tangent", "full newton", Selection("full newton|modified newton|affine|relaxed"),
                       "full newton: finite-difference probes at every Newton iteration; modified newton: once per "
                       "load step, at the converged state; affine: the affine (Voigt) contact stiffness of the RVE, "
-                      "sliding contacts included, no probes (cheap, stiffer than the response)");
+                      "sliding contacts included, no probes (cheap, stiffer than the response); relaxed: the "
+                      "stiffness of the RVE's contact network with its particles in equilibrium (continuumization "
+                      "paper eq. 42), sliding contacts kept sliding, at every Newton iteration, no probes (probes "
+                      "where it has none: rolling resistance, no contacts; history.csv counts both)");
     prm.declare_entry("finite differences", "forward", Selection("forward|central"),
                       "forward: dim (dim+1)/2 probes, O(h); central: twice as many, O(h^2), and the forward/backward "
                       "difference is reported as the tangent noise");
@@ -226,7 +229,8 @@ namespace fe2dem::coupling
     const std::string tangent = prm.get("tangent");
     pool.strategy = tangent == "full newton"       ? TangentStrategy::full_newton
                     : tangent == "modified newton" ? TangentStrategy::modified_newton
-                                                   : TangentStrategy::affine;
+                    : tangent == "affine"          ? TangentStrategy::affine
+                                                   : TangentStrategy::relaxed;
     pool.scheme     = prm.get("finite differences") == "forward" ? FiniteDifference::forward : FiniteDifference::central;
     pool.probe_size = prm.get_double("probe size");
     pool.rebalance_every = prm.get_integer("rebalance every");

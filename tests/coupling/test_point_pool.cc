@@ -468,6 +468,60 @@ TEST(PointPool, AffineStrategyReturnsThePointsAffineTangentWithoutProbes)
   EXPECT_EQ(probes, 0.0);
 }
 
+namespace
+{
+  /// The tangent a DemPoint pool gives for a small elastic trial, and the pool's statistics by name.
+  std::pair<Tensor4<2>, std::map<std::string, double>>
+  dem_pool_tangent(const fe2dem::micro::DemSystem<2, fe2dem::micro::LinearSpringDashpot> &packing, PoolParameters p)
+  {
+    using Law = fe2dem::micro::LinearSpringDashpot;
+    fe2dem::micro::RveParameters rp;
+    rp.loading_steps = 200, rp.unbalanced_tolerance = 1e-10, rp.kinetic_ratio_tolerance = 1e-16;
+    rp.max_relaxation_steps = 400000;
+    const fe2dem::micro::Rve<2, Law> rve(packing, rp);
+    PointPool<2, DemPoint<2, Law>> pool(MPI_COMM_WORLD, [&](const MaterialPointId &) { return DemPoint<2, Law>(rve); }, p,
+                                        "dem rve (pool)");
+    const auto ids = local_ids(1);
+    pool.setup(ids);
+    std::vector<MaterialRequest<2>> requests{{ids[0], Tensor2<2>{-1e-6, 0, 0, 0}}};
+    std::vector<MaterialResponse<2>> r;
+    pool.evaluate(requests, true, r);
+    EXPECT_EQ(r[0].status, MaterialStatus::converged) << r[0].message;
+    std::map<std::string, double> statistics;
+    for (const auto &[name, value] : pool.step_statistics())
+      statistics[name] = value;
+    return {r[0].tangent, statistics};
+  }
+} // namespace
+
+TEST(PointPool, RelaxedStrategyAnswersTheNetworkTangentOfTheTrialWithoutProbes)
+{
+  // A packing whose contacts do not slide (mu = 10) in a small elastic trial: the relaxed network tangent
+  // (micro/network_tangent.h) equals the central-difference tangent of the same point, and costs no probe.
+  const auto packing = fe2dem::micro::testing::dense_packing<2>(60, 1e5, 10.0, 7);
+  PoolParameters relaxed, probed;
+  relaxed.strategy = TangentStrategy::relaxed;
+  probed.scheme = FiniteDifference::central, probed.probe_size = 1e-6;
+  const auto [C, relaxed_statistics] = dem_pool_tangent(packing, relaxed);
+  const auto [C_fd, probed_statistics] = dem_pool_tangent(packing, probed);
+  double largest = 0, worst = 0;
+  for (std::size_t k = 0; k < C.size(); ++k)
+    largest = std::max(largest, std::abs(C_fd[k])), worst = std::max(worst, std::abs(C[k] - C_fd[k]));
+  EXPECT_LT(worst, 1e-6 * largest);
+  EXPECT_EQ(relaxed_statistics.at("tangent_probes"), 0.0);
+  EXPECT_EQ(relaxed_statistics.at("relaxed_tangents"), n_ranks());
+  EXPECT_EQ(relaxed_statistics.at("relaxed_tangent_fallbacks"), 0.0);
+  EXPECT_GT(probed_statistics.at("tangent_probes"), 0.0);
+  // With rolling resistance the network tangent has no answer: the point is probed instead, and counted.
+  auto rolling = packing;
+  auto law     = rolling.law_parameters();
+  law.rolling.mu_r = 0.1;
+  rolling.set_law_parameters(law);
+  const auto [C_rolling, rolling_statistics] = dem_pool_tangent(rolling, relaxed);
+  EXPECT_EQ(rolling_statistics.at("relaxed_tangent_fallbacks"), n_ranks());
+  EXPECT_GT(rolling_statistics.at("tangent_probes"), 0.0);
+}
+
 int main(int argc, char **argv)
 {
   MPI_Init(&argc, &argv);

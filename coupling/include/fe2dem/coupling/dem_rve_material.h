@@ -9,6 +9,7 @@
 #include <fe2dem/micro/rve.h>
 
 #include <memory>
+#include <optional>
 #include <string>
 
 namespace dealii
@@ -53,6 +54,9 @@ namespace fe2dem::coupling
     void             rollback() { rve_.rollback(); }
     /// The affine contact-stiffness tangent of the trial (or committed) state, no probes.
     Tensor4<dim>     affine_tangent() const { return rve_.trial().affine_stiffness(); }
+    /// The relaxed tangent of the trial state's contact network (micro/network_tangent.h), none where the
+    /// network cannot give one (no contacts, rolling resistance, a singular network).
+    std::optional<Tensor4<dim>> relaxed_tangent() const;
 
     /// p, q, Z, Z_m, packing fraction, fabric anisotropy, sliding fraction, DEM steps of the last
     /// committed answer, boundary work per volume since the preparation.

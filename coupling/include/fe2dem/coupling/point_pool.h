@@ -48,8 +48,18 @@ namespace fe2dem::coupling
   {
     full_newton,    ///< probe at every tangent request
     modified_newton, ///< probe at the first tangent request of a load step, reuse it after
-    affine           ///< no probes: the point's affine (Voigt) contact-stiffness tangent
+    affine,          ///< no probes: the point's affine (Voigt) contact-stiffness tangent
+    relaxed          ///< no probes: the point's relaxed tangent (probes where it has none)
   };
+
+  /// A Point with a tangent of its own that may be missing: std::optional<Tensor4<dim>> relaxed_tangent().
+  template <class Point, class = void>
+  struct has_relaxed_tangent : std::false_type
+  {};
+  template <class Point>
+  struct has_relaxed_tangent<Point, std::void_t<decltype(std::declval<const Point &>().relaxed_tangent())>>
+    : std::true_type
+  {};
 
   struct PoolParameters
   {
@@ -324,10 +334,10 @@ namespace fe2dem::coupling
       double sum[2], max[4];
       MPI_Allreduce(local, sum, 2, MPI_DOUBLE, MPI_SUM, comm_);
       MPI_Allreduce(local, max, 4, MPI_DOUBLE, MPI_MAX, comm_);
-      double counts_local[6] = {stats_.evaluations, stats_.probes,   stats_.not_converged,
-                                stats_.one_sided,   stats_.migrated, stats_.raised};
-      double counts[6];
-      MPI_Allreduce(counts_local, counts, 6, MPI_DOUBLE, MPI_SUM, comm_);
+      double counts_local[8] = {stats_.evaluations, stats_.probes,   stats_.not_converged, stats_.one_sided,
+                                stats_.migrated,    stats_.raised,   stats_.relaxed,       stats_.relaxed_fallbacks};
+      double counts[8];
+      MPI_Allreduce(counts_local, counts, 8, MPI_DOUBLE, MPI_SUM, comm_);
       stats_ = Statistics{};
       const double mean_seconds = sum[1] / n_ranks_;
       return {{parameters_.work_name, sum[0]},
@@ -336,6 +346,8 @@ namespace fe2dem::coupling
               {"points_not_converged", counts[2]},
               {"one_sided_tangents", counts[3]},
               {"raised_tangents", counts[5]},
+              {"relaxed_tangents", counts[6]},
+              {"relaxed_tangent_fallbacks", counts[7]},
               {"migrated_points", counts[4]},
               {"point_seconds_total", sum[1]},
               {"point_seconds_slowest_rank", max[1]},
@@ -435,6 +447,7 @@ namespace fe2dem::coupling
     {
       double seconds = 0, evaluations = 0, not_converged = 0;
       double migrated = 0; ///< points sent to another rank by rebalance()
+      double relaxed = 0, relaxed_fallbacks = 0; ///< relaxed tangents given, and probed instead (none there)
     };
 
     /// An entry's committed state as bytes (moves and checkpoints: point_state_codec.h).
@@ -534,12 +547,27 @@ namespace fe2dem::coupling
       if (a.status == MaterialStatus::not_converged)
         ++stats_.not_converged;
       const bool wants_tangent = request.need_tangent != TangentRequest::none;
+      bool answered = false;
       if (wants_tangent && a.status != MaterialStatus::failed && parameters_.strategy == TangentStrategy::affine)
-        w.tangent = e.point.affine_tangent();
-      else if (wants_tangent && a.status != MaterialStatus::failed)
+        w.tangent = e.point.affine_tangent(), answered = true;
+      if constexpr (has_relaxed_tangent<Point>::value)
+        if (wants_tangent && a.status != MaterialStatus::failed && parameters_.strategy == TangentStrategy::relaxed)
+          {
+            if (const auto relaxed = e.point.relaxed_tangent())
+              {
+                w.tangent = *relaxed, answered = true;
+                ++stats_.relaxed;
+                if (floor_tangent_eigenvalues<dim>(w.tangent, parameters_.tangent_floor))
+                  ++stats_.raised;
+              }
+            else
+              ++stats_.relaxed_fallbacks; // probed below
+          }
+      if (wants_tangent && a.status != MaterialStatus::failed && !answered)
         {
-          const bool fresh =
-            parameters_.strategy == TangentStrategy::full_newton || request.need_tangent == TangentRequest::fresh;
+          const bool fresh = parameters_.strategy == TangentStrategy::full_newton ||
+                             parameters_.strategy == TangentStrategy::relaxed ||
+                             request.need_tangent == TangentRequest::fresh;
           if (!e.tangent_valid || (fresh && !(e.tangent_strain == request.strain)))
             {
               e.tangent = probed_tangent<dim>(e.point, request.strain, a.stress, parameters_.probe_size,

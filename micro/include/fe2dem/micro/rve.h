@@ -93,6 +93,7 @@ namespace fe2dem::micro
     const DemSystem<dim, Law> &committed() const { return committed_; }
     const DemSystem<dim, Law> &trial() const { return trial_; }
     Mat<dim>                   committed_strain() const { return committed_.cell().small_strain(); }
+    const RveParameters       &parameters() const { return parameters_; }
 
   private:
     /// Drives `system` from its own state to the strain and relaxes it (apply_strain's work).
