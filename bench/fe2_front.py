@@ -18,6 +18,7 @@ ensemble: rve_size.csv and rve_size.png.
 
 usage: bench/fe2_front.py [--quick] [--case CASE] [--seeds N] [--out DIR] [--fe2dem BIN] [--fe2dem-rve BIN]
                           [--ranks N] [--mpiexec MPIRUN] [--settings NAME,NAME] [--rve-sizes N,N [--size-setting NAME]]
+                          [--resume]
 Times on 2 cores: biaxial_2d_small 14 settings x 4 seeds plus the reference, about 35 minutes;
 homogeneous_2d 15 settings x 6 seeds, 3 minutes; biaxial_2d_medium (to 1.6 %) 3 settings x 4 seeds plus the
 reference, about an hour; --quick: 2 load steps, 2 seeds, 2-3 settings and a
@@ -142,23 +143,35 @@ def override_block(overrides):
     return "\n".join(lines) + "\n"
 
 
+def launch(args, folder, prm_text, command, env=None):
+    """Runs command (its last argument the prm) in folder after writing case.prm; returns (exit code, wall
+    time), also kept in run.txt. With --resume a finished run of the same prm text is not run again."""
+    prm, record = os.path.join(folder, "case.prm"), os.path.join(folder, "run.txt")
+    if args.resume and os.path.exists(record) and os.path.exists(prm) and open(prm).read() == prm_text:
+        rc, wall = open(record).read().split()
+        return int(rc), float(wall)
+    shutil.rmtree(folder, ignore_errors=True)
+    os.makedirs(folder)
+    open(prm, "w").write(prm_text)
+    start = time.time()
+    with open(os.path.join(folder, "log.txt"), "w") as log:
+        rc = subprocess.call(command + [prm], stdout=log, stderr=subprocess.STDOUT, env=env)
+    wall = time.time() - start
+    open(record, "w").write(f"{rc} {wall}\n")
+    return rc, wall
+
+
 def run_fe2(args, case, overrides, seed, folder, n_particles=None):
     """One fe2dem run; returns its curve and cost figures."""
-    os.makedirs(folder, exist_ok=True)
-    prm = os.path.join(folder, "case.prm")
     text = open(os.path.join(REPO, case["prm"])).read()
     all_overrides = {**case.get("base", {}), **overrides, ("Material", "DEM RVE", "seed"): str(seed),
                      ("Output", "folder"): folder, ("Output", "fields"): "false",
                      ("Output", "checkpoint at end"): "false"}
     if n_particles:
         all_overrides[("Material", "DEM RVE", "number of particles")] = str(n_particles)
-    open(prm, "w").write(text + "\n# bench/fe2_front.py overrides\n" + override_block(all_overrides))
     env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
-    start = time.time()
-    with open(os.path.join(folder, "log.txt"), "w") as log:
-        rc = subprocess.call([args.mpiexec, "-np", str(args.ranks), args.fe2dem, prm], stdout=log, stderr=subprocess.STDOUT,
-                             env=env)
-    wall = time.time() - start
+    rc, wall = launch(args, folder, text + "\n# bench/fe2_front.py overrides\n" + override_block(all_overrides),
+                      [args.mpiexec, "-np", str(args.ranks), args.fe2dem], env)
     rows = list(csv.DictReader(open(os.path.join(folder, "history.csv")))) if os.path.exists(
         os.path.join(folder, "history.csv")) else []
     total = lambda c: sum(float(r[c]) for r in rows[1:]) if rows and c in rows[0] else float("nan")
@@ -174,17 +187,11 @@ def run_fe2(args, case, overrides, seed, folder, n_particles=None):
 def run_rve(args, case, seed, folder, n_particles=None, extra=None):
     """One fe2dem-rve run on the case's homogeneous path (its rve_reference); returns its curve and cost."""
     spec = case["rve_reference"]
-    os.makedirs(folder, exist_ok=True)
-    prm = os.path.join(folder, "case.prm")
     overrides = {**spec["overrides"], **(extra or {}), ("Packing", "seed"): str(seed), ("Output", "folder"): folder}
     if n_particles:
         overrides[("Packing", "number of particles")] = str(n_particles)
-    open(prm, "w").write(open(os.path.join(REPO, spec["prm"])).read() + "\n# bench/fe2_front.py overrides\n" +
-                         override_block(overrides))
-    start = time.time()
-    with open(os.path.join(folder, "log.txt"), "w") as log:
-        rc = subprocess.call([args.fe2dem_rve, prm], stdout=log, stderr=subprocess.STDOUT)
-    wall = time.time() - start
+    rc, wall = launch(args, folder, open(os.path.join(REPO, spec["prm"])).read() + "\n# bench/fe2_front.py overrides\n" +
+                      override_block(overrides), [args.fe2dem_rve])
     path = os.path.join(folder, "rve.csv")
     rows = list(csv.DictReader(l for l in open(path) if not l.startswith("#"))) if os.path.exists(path) else []
     a, l = case["axial"], case["lateral"]
@@ -395,6 +402,9 @@ def main():
                    help="comma-separated particle numbers: instead of the front, the RVE-size study of the reference "
                         "(or of --size-setting) over the ensemble")
     p.add_argument("--size-setting", default="reference", help="the setting of the RVE-size study")
+    p.add_argument("--resume", action="store_true",
+                   help="keep the finished runs of an earlier call in --out whose prm is the same (an interrupted "
+                        "front goes on where it stopped)")
     args = p.parse_args()
     case = dict(CASES[args.case])
     seeds = args.seeds or (2 if args.quick else 4)
@@ -421,7 +431,6 @@ def main():
         runs = []
         for s in range(1, seeds + 1):
             folder = os.path.join(out, "runs", label.replace(" ", "_").replace("+", "and"), f"seed{s}")
-            shutil.rmtree(folder, ignore_errors=True)
             if rve or "rve" in overrides:
                 r = run_rve(args, case, s, folder, n_particles, overrides.get("rve"))
             else:
