@@ -131,3 +131,42 @@ TEST(NetworkTangent, ARandomPackingWithoutSlidingGivesTheProbedTangent3D)
   EXPECT_LT(relaxed, 1e-6);
   EXPECT_GT(locked, 0.1);
 }
+
+TEST(NetworkTangent, ASlidingLatticeGivesTheForwardProbeOfItsLoadingDirection)
+{
+  // The pre-stressed hexagonal lattice compressed along x with little friction: its 60 and 120 degree
+  // contacts reach the Coulomb limit and slide (the torques of a disk's contacts still cancel, so it
+  // moves affinely). A further compression keeps them sliding: the Coulomb-consistent tangent is the
+  // forward difference along that direction, and differs from the tangent of sticking contacts.
+  const double r = 1e-3, L = 2 * r * (1 - 1e-3), kn = 1e6, kt = 0.5e6, t = 2e-3;
+  const auto   p = hexagonal_8(r, L);
+  LinearSpringDashpot::Parameters law;
+  law.kn = kn, law.kt = kt, law.friction = 0.02;
+  DemSystem<2, LinearSpringDashpot> lattice(p.cell, p.x, p.radius, law, integration(1e-6, t));
+  RveParameters rp;
+  rp.loading_steps = 200, rp.unbalanced_tolerance = 1e-10, rp.kinetic_ratio_tolerance = 1e-16;
+  rp.max_relaxation_steps = 400000;
+  Rve<2, LinearSpringDashpot> rve(lattice, rp);
+  Mat<2> strain = Mat<2>::Zero();
+  strain(0, 0)  = -2e-4;
+  const auto loaded = rve.apply_strain(strain);
+  ASSERT_EQ(loaded.status, RveStatus::converged) << loaded.message << " unbalanced " << loaded.diagnostics.unbalanced_force_ratio;
+  rve.commit();
+  DemSystem<2, LinearSpringDashpot> state = rve.committed();
+  const auto nt = network_tangent(state);
+  ASSERT_TRUE(nt.ok) << nt.failure;
+  EXPECT_EQ(nt.n_sliding, 16u);
+  const auto C = strain_tangent<2>(nt.relaxed, state.cell().deformation());
+  const double h = 1e-8;
+  Mat<2> further = strain;
+  further(0, 0) -= h;
+  const auto sigma0 = state.stress(), sigma1 = rve.probe(further).stress;
+  for (int a = 0; a < 2; ++a)
+    for (int b = 0; b < 2; ++b)
+      EXPECT_NEAR(-(sigma1(a, b) - sigma0(a, b)) / h, C[at<2>(a, b, 0, 0)], 1e-6 * C[0]) << a << b;
+  // sticking contacts: the same lattice with enough friction is stiffer along x by the k_t terms
+  law.friction = 10;
+  DemSystem<2, LinearSpringDashpot> sticking(p.cell, p.x, p.radius, law, integration(1e-6, t));
+  const auto C_sticking = strain_tangent<2>(network_tangent(sticking).relaxed, Mat<2>::Identity());
+  EXPECT_GT(C_sticking[0] - C[0], 0.1 * C[0]);
+}
