@@ -3,6 +3,7 @@
 //   fe2dem-rve --print-parameters   lists every parameter with its documentation and default.
 #include <fe2dem/micro/loading_program.h>
 #include <fe2dem/micro/mixed_loading.h>
+#include <fe2dem/micro/network_tangent.h>
 #include <fe2dem/micro/output.h>
 #include <fe2dem/micro/particle_output.h>
 #include <fe2dem/micro/strain_path.h>
@@ -49,6 +50,8 @@ namespace
     RveParameters       rve_parameters;
     std::string output = "output/rve";
     unsigned    every  = 200;
+    std::string tangents = "network"; ///< strain path: what tangent.csv gets per increment
+    double      tangent_probe_size = 1e-4;
 
     static void declare(ParameterHandler &prm)
     {
@@ -118,6 +121,11 @@ namespace
       prm.declare_entry("particle files every", "0", Patterns::Integer(0),
                         "ParaView snapshots (particles-NNNNN.vtu, periodic_cell-NNNNN.vtu, particles.pvd, "
                         "periodic_cell.pvd) every N steps, or every N increments of a strain path; 0: none");
+      prm.declare_entry("tangents", "network", Patterns::Selection("none|network|network and probes"),
+                        "strain path: tangent.csv gets at each committed increment the affine and the relaxed "
+                        "tangent of the contact network (micro/network_tangent.h), and with probes the tangent of "
+                        "central differences of relaxed answers (tangent probe size)");
+      prm.declare_entry("tangent probe size", "1e-4", Patterns::Double(0), "strain h of those probes");
       prm.leave_subsection();
     }
 
@@ -178,6 +186,8 @@ namespace
       output = prm.get("folder");
       every  = prm.get_integer("every");
       particle_files_every = prm.get_integer("particle files every");
+      tangents             = prm.get("tangents");
+      tangent_probe_size   = prm.get_double("tangent probe size");
       prm.leave_subsection();
       if (!packing_file.empty() && !checkpoint.empty())
         throw InputError("parameters 'file' and 'checkpoint' (subsection Packing) are both set: start from one of them");
@@ -406,9 +416,81 @@ namespace
           }
         const unsigned n_increments = targets.size();
         Rve<dim, Law>  driver(rve, rp.rve_parameters);
+        // tangent.csv: Mandel notation (Mandel 1965; Nagel et al., Comput. Mech. 59 (2017) 1087), the symmetric
+        // stress and strain as vectors with sqrt(2) on the shear components, so that C_M is the matrix of
+        // d sigma = C : d eps; m_IJ is row I (stress) column J (strain), round-trip precision
+        const std::vector<std::pair<int, int>> pairs =
+          dim == 2 ? std::vector<std::pair<int, int>>{{0, 0}, {1, 1}, {0, 1}}
+                   : std::vector<std::pair<int, int>>{{0, 0}, {1, 1}, {2, 2}, {1, 2}, {0, 2}, {0, 1}};
+        std::ostringstream tangent_csv;
+        tangent_csv << "# fe2dem-rve strain path: tangents d sigma / d eps at each committed increment, Mandel "
+                       "notation, order ";
+        for (const auto &[a, b] : pairs)
+          tangent_csv << "xyz"[a] << "xyz"[b] << ' ';
+        tangent_csv << "(sqrt(2) on shear); Pa; affine: the contacts' stiffness with affine motion (paper eq. 33); "
+                       "relaxed: with the particles in equilibrium (eq. 42); probed: central differences of relaxed "
+                       "answers, h = "
+                    << rp.tangent_probe_size << "\nincrement,tangent";
+        for (std::size_t I = 0; I < pairs.size(); ++I)
+          for (std::size_t J = 0; J < pairs.size(); ++J)
+            tangent_csv << ",m_" << I + 1 << J + 1;
+        tangent_csv << '\n';
+        auto mandel_row = [&](unsigned k, const char *kind, const std::array<double, dim * dim * dim * dim> &C) {
+          tangent_csv << k << ',' << kind;
+          for (const auto &[a, b] : pairs)
+            for (const auto &[c, d] : pairs)
+              {
+                const double w = (a == b ? 1.0 : std::sqrt(2.0)) * (c == d ? 1.0 : std::sqrt(2.0));
+                char         buf[40];
+                std::snprintf(buf, sizeof buf, ",%.17g", w * C[((a * dim + b) * dim + c) * dim + d]);
+                tangent_csv << buf;
+              }
+          tangent_csv << '\n';
+        };
+        auto write_tangents = [&](unsigned k) {
+          if (rp.tangents == "none")
+            return;
+          DemSystem<dim, Law> state = driver.committed();
+          mandel_row(k, "affine", state.affine_stiffness());
+          const auto network = network_tangent(state);
+          if (network.ok) // the cell goes to F = I + eps (exp(eps): the same to first order, F = I taken)
+            mandel_row(k, "relaxed",
+                       strain_tangent<dim>(network.relaxed, rp.rve_parameters.exponential_map
+                                                              ? Mat<dim>::Identity()
+                                                              : state.cell().deformation()));
+          else
+            std::printf("  increment %u: no relaxed tangent (%s)\n", k, network.failure.c_str());
+          if (rp.tangents != "network and probes")
+            return;
+          std::array<double, dim * dim * dim * dim> C{};
+          const double h = rp.tangent_probe_size;
+          for (const auto &[c, d] : pairs)
+            {
+              Mat<dim> e = Mat<dim>::Zero();
+              e(c, d) = e(d, c) = h;
+              const Mat<dim> strain = k == 0 ? Mat<dim>(Mat<dim>::Zero()) : targets[k - 1];
+              const auto     plus = driver.probe(strain + e), minus = driver.probe(strain - e);
+              if (plus.status == RveStatus::failed || minus.status == RveStatus::failed)
+                {
+                  std::printf("  increment %u: a tangent probe failed (%s)\n", k,
+                              (plus.status == RveStatus::failed ? plus : minus).message.c_str());
+                  return;
+                }
+              // e has c d and d c: the difference is (C_abcd + C_abdc) h
+              for (int a = 0; a < dim; ++a)
+                for (int b = 0; b < dim; ++b)
+                  {
+                    const double v = 0.25 * ((plus.stress(a, b) + plus.stress(b, a)) - (minus.stress(a, b) + minus.stress(b, a))) /
+                                     h / (c == d ? 1.0 : 2.0);
+                    C[((a * dim + b) * dim + c) * dim + d] = C[((a * dim + b) * dim + d) * dim + c] = v;
+                  }
+            }
+          mandel_row(k, "probed", C);
+        };
         driver.restore_committed(rve); // its reference cell: total strains, as the FE2 run drives it
         rve.compute_forces();
         row(0);
+        write_tangents(0);
         if (rp.particle_files_every)
           snapshot(0);
         unsigned long total = 0, apart = 0;
@@ -423,6 +505,7 @@ namespace
             rve = driver.committed();
             total += response.steps;
             row(total);
+            write_tangents(k);
             if (rp.particle_files_every && (k % rp.particle_files_every == 0 || k == n_increments))
               snapshot(k);
             // the coupling reports such an RVE as failed (coupling/src/dem_rve_material.cc); here the path goes on
@@ -434,10 +517,13 @@ namespace
                         came_apart_now ? ", came apart (no contacts, or mechanical coordination below d + 1: an FE2 step would be cut back)"
                                        : "");
             write_file_atomically(rp.output + "/rve.csv", csv.str());
+            if (rp.tangents != "none")
+              write_file_atomically(rp.output + "/tangent.csv", tangent_csv.str());
           }
         if (apart > 0)
           std::printf("%lu of %u increments ended with the packing come apart\n", apart, n_increments);
-        std::printf("done in %s: %s/rve.csv\n", format_time(elapsed()).c_str(), rp.output.c_str());
+        std::printf("done in %s: %s/rve.csv%s\n", format_time(elapsed()).c_str(), rp.output.c_str(),
+                    rp.tangents == "none" ? "" : (", " + rp.output + "/tangent.csv").c_str());
         return;
       }
     std::printf("loading: %s, %lu steps of %.3g s ...\n", rp.program.c_str(), n_steps, dt);

@@ -63,6 +63,29 @@ sed -e "s|output/rve/strain_path_2d|$work/path|" -e 's/set number of particles =
 "$exe" "$work/path.prm" > "$work/path.txt" 2>&1 || fail "strain path run failed: $(cat "$work/path.txt")"
 rows=$(grep -c "^[0-9]" "$work/path/rve.csv")
 [ "$rows" -eq 4 ] || fail "strain path: $rows rows, expected the start and 3 increments"
+# tangent.csv (issue 25): the affine and the relaxed network tangent at the start and every increment,
+# the relaxed one softer; with probes, central differences that the relaxed tangent of the prepared
+# (nearly elastic) packing matches within 5 %.
+/usr/bin/python3 - "$work/path/tangent.csv" <<'PY' || fail "tangent.csv of the strain path"
+import csv, math, sys
+rows = list(csv.DictReader(l for l in open(sys.argv[1]) if not l.startswith("#")))
+assert [(r["increment"], r["tangent"]) for r in rows] == [(str(k), t) for k in range(4) for t in ("affine", "relaxed")], rows
+assert all(math.isfinite(float(v)) for r in rows for k, v in r.items() if k.startswith("m_"))
+for k in range(4):
+    affine, relaxed = rows[2 * k], rows[2 * k + 1]
+    assert 0 < float(relaxed["m_11"]) < float(affine["m_11"]), (affine, relaxed)
+PY
+cp "$work/path.prm" "$work/probed.prm"
+printf 'subsection Output\n  set folder = %s\n  set tangents = network and probes\nend\n' "$work/probed" >> "$work/probed.prm"
+"$exe" "$work/probed.prm" > "$work/probed.txt" 2>&1 || fail "strain path with probed tangents failed: $(cat "$work/probed.txt")"
+/usr/bin/python3 - "$work/probed/tangent.csv" <<'PY' || fail "probed tangents in tangent.csv"
+import csv, sys
+rows = list(csv.DictReader(l for l in open(sys.argv[1]) if not l.startswith("#")))
+assert [r["tangent"] for r in rows[:3]] == ["affine", "relaxed", "probed"], rows[:3]
+relaxed, probed = rows[1], rows[2]
+for m in ("m_11", "m_22", "m_33", "m_12"):
+    assert abs(float(relaxed[m]) / float(probed[m]) - 1) < 0.05, (m, relaxed[m], probed[m])
+PY
 sed 's/set target strain tensor = -0.01, 0.005, 0.005, 0/set target strain tensor = -0.01, 0.005, 0.005/' \
     "$work/path.prm" > "$work/path3.prm"
 out=$("$exe" "$work/path3.prm" 2>&1); rc=$?
