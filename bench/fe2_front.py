@@ -44,6 +44,31 @@ def dem(**entries):
     return {("Material", "DEM RVE", k.replace("_", " ")): v for k, v in entries.items()}
 
 
+def newton(tolerance):
+    return {("Newton", "residual tolerance"): tolerance, ("Newton", "displacement tolerance"): tolerance}
+
+
+def macro_step(step):
+    return {("Time", "initial step"): step, ("Time", "maximum step"): step}
+
+
+# The knobs of biaxial_2d_small's settings, one at a time, and a pair that interacts (the cheapest DEM driving)
+KNOBS = {
+    "prm defaults": {},
+    "full newton": dem(tangent="full newton"),
+    "affine tangent": dem(tangent="affine"),
+    "relaxed tangent": dem(tangent="relaxed"),
+    "central differences": dem(finite_differences="central"),
+    "probe 3e-4": dem(probe_size="3e-4"),
+    "loading steps 500": dem(loading_steps="500"),
+    "loading steps 2000": dem(loading_steps="2000"),
+    "unbalanced 3e-3": dem(unbalanced_force_tolerance="3e-3"),
+    "unbalanced 3e-4": dem(unbalanced_force_tolerance="3e-4"),
+    "macro step 0.25": macro_step("0.25"),
+    "Newton 3e-2": newton("3e-2"),
+    "loading 500 + unbalanced 3e-3": dem(loading_steps="500", unbalanced_force_tolerance="3e-3"),
+}
+
 CASES = {
     # axial = y (the platens), lateral = x (the confining pressure on boundaries 0 and 1)
     "biaxial_2d_small": {
@@ -51,25 +76,9 @@ CASES = {
         "axial": "yy", "lateral": "xx", "lateral_applied": -1e5,
         "reference": dem(tangent="full newton", finite_differences="central", loading_steps="4000",
                          unbalanced_force_tolerance="3e-4", kinetic_energy_ratio_tolerance="1e-6"),
-        "settings": {
-            "prm defaults": {},
-            "full newton": dem(tangent="full newton"),
-            "affine tangent": dem(tangent="affine"),
-            "relaxed tangent": dem(tangent="relaxed"),
-            "central differences": dem(finite_differences="central"),
-            "probe 3e-4": dem(probe_size="3e-4"),
-            "probe 3e-3": dem(probe_size="3e-3"),
-            "loading steps 500": dem(loading_steps="500"),
-            "loading steps 2000": dem(loading_steps="2000"),
-            "unbalanced 3e-3": dem(unbalanced_force_tolerance="3e-3"),
-            "unbalanced 3e-4": dem(unbalanced_force_tolerance="3e-4"),
-            "macro step 0.25": {("Time", "initial step"): "0.25", ("Time", "maximum step"): "0.25"},
-            "Newton 3e-2": {("Newton", "residual tolerance"): "3e-2", ("Newton", "displacement tolerance"): "3e-2"},
-            # pairs that interact: the cheapest DEM driving, and the cheapest tangent with smaller load steps
-            "loading 500 + unbalanced 3e-3": dem(loading_steps="500", unbalanced_force_tolerance="3e-3"),
-            "affine + macro step 0.0625": {**dem(tangent="affine"), ("Time", "initial step"): "0.0625",
-                                           ("Time", "maximum step"): "0.0625"},
-        },
+        "settings": {**KNOBS, "probe 3e-3": dem(probe_size="3e-3"),
+                     # the cheapest tangent with smaller load steps
+                     "affine + macro step 0.0625": {**dem(tangent="affine"), **macro_step("0.0625")}},
         "quick": {
             "base": {("Time", "end time"): "0.25"},
             "reference": dem(loading_steps="2000", unbalanced_force_tolerance="3e-4"),
@@ -112,23 +121,9 @@ CASES = {
             # the reference's own error: the same path at twice the rate (a path-sensitive 100-disk packing
             # never retraces a path exactly; this is the floor of the paired error)
             "fe2dem-rve at twice the rate": {"rve": {("Loading", "strain rate"): "0.2"}},
-            "prm defaults": {},
-            "full newton": dem(tangent="full newton"),
-            "affine tangent": dem(tangent="affine"),
-            "relaxed tangent": dem(tangent="relaxed"),
-            "central differences": dem(finite_differences="central"),
-            "probe 3e-4": dem(probe_size="3e-4"),
-            "loading steps 500": dem(loading_steps="500"),
-            "loading steps 2000": dem(loading_steps="2000"),
-            "unbalanced 3e-3": dem(unbalanced_force_tolerance="3e-3"),
-            "unbalanced 3e-4": dem(unbalanced_force_tolerance="3e-4"),
-            "macro step 0.25": {("Time", "initial step"): "0.25", ("Time", "maximum step"): "0.25"},
-            "Newton 3e-2": {("Newton", "residual tolerance"): "3e-2", ("Newton", "displacement tolerance"): "3e-2"},
-            "Newton 3e-3": {("Newton", "residual tolerance"): "3e-3", ("Newton", "displacement tolerance"): "3e-3"},
-            "loading 500 + unbalanced 3e-3": dem(loading_steps="500", unbalanced_force_tolerance="3e-3"),
-            "Newton 3e-2 + unbalanced 3e-3": {**dem(unbalanced_force_tolerance="3e-3"),
-                                              ("Newton", "residual tolerance"): "3e-2",
-                                              ("Newton", "displacement tolerance"): "3e-2"},
+            **KNOBS,
+            "Newton 3e-3": newton("3e-3"),
+            "Newton 3e-2 + unbalanced 3e-3": {**dem(unbalanced_force_tolerance="3e-3"), **newton("3e-2")},
         },
     },
 }

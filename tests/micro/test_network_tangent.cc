@@ -14,22 +14,6 @@ using namespace fe2dem::micro::testing;
 
 namespace
 {
-  /// 8 disks of radius r on a hexagonal lattice of spacing L (2 columns, 4 rows, periodic).
-  Packing<2> hexagonal_8(double r, double L)
-  {
-    Packing<2> p;
-    Mat<2>     H;
-    H << 2 * L, 0, 0, 4 * L * std::sqrt(3.0) / 2;
-    p.cell = PeriodicCell<2>(H);
-    for (int row = 0; row < 4; ++row)
-      for (int col = 0; col < 2; ++col)
-        {
-          p.x.push_back(Vec<2>((col + 0.5 * (row % 2) + 0.25) * L, (row + 0.5) * L * std::sqrt(3.0) / 2));
-          p.radius.push_back(r);
-        }
-    return p;
-  }
-
   template <int dim>
   int at(int a, int b, int e, int f)
   {
