@@ -68,6 +68,14 @@ KNOBS = {
     "Newton 3e-2": newton("3e-2"),
     "loading 500 + unbalanced 3e-3": dem(loading_steps="500", unbalanced_force_tolerance="3e-3"),
 }
+# The DEM driving's other knobs (homogeneous_2d): the relaxation cap, a loading rate instead of a step
+# count (1/s: inertial number 3e-4). Not the time step: the packings are compacted with it, so another
+# time step is another packing (16 % off the reference's, the packings' scatter) and needs a reference
+# of its own.
+DRIVING = {
+    "relaxation cap 5000": dem(maximum_relaxation_steps="5000"),
+    "loading rate 1/s": dem(loading_strain_rate="1"),
+}
 
 CASES = {
     # axial = y (the platens), lateral = x (the confining pressure on boundaries 0 and 1)
@@ -91,6 +99,7 @@ CASES = {
         "prm": "prm/fe2/biaxial_2d_medium.prm",
         "axial": "yy", "lateral": "xx", "lateral_applied": -1e5,
         "base": {("Time", "end time"): "0.16", ("Output", "checkpoint every"): "0"},
+        "cost": "dem_steps",  # its runs shared the cores with other work: wall times are not comparable
         "reference": dem(loading_steps="4000", unbalanced_force_tolerance="3e-4", kinetic_energy_ratio_tolerance="1e-6"),
         "settings": {
             "prm defaults": {},
@@ -122,6 +131,7 @@ CASES = {
             # never retraces a path exactly; this is the floor of the paired error)
             "fe2dem-rve at twice the rate": {"rve": {("Loading", "strain rate"): "0.2"}},
             **KNOBS,
+            **DRIVING,
             "Newton 3e-3": newton("3e-3"),
             "Newton 3e-2 + unbalanced 3e-3": {**dem(unbalanced_force_tolerance="3e-3"), **newton("3e-2")},
         },
