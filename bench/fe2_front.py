@@ -101,10 +101,12 @@ CASES = {
         "base": {("Time", "end time"): "0.16", ("Output", "checkpoint every"): "0"},
         "cost": "dem_steps",  # its runs shared the cores with other work: wall times are not comparable
         "reference": dem(loading_steps="4000", unbalanced_force_tolerance="3e-4", kinetic_energy_ratio_tolerance="1e-6"),
+        # (the front of doc/results/2026-12-18-fe2-front.md named them before the prm took modified Newton
+        # and 1000 loading steps: prm defaults, modified newton, modified newton + loading 1000)
         "settings": {
+            "full newton + loading 2000": dem(tangent="full newton", loading_steps="2000"),
+            "modified newton + loading 2000": dem(tangent="modified newton", loading_steps="2000"),
             "prm defaults": {},
-            "modified newton": dem(tangent="modified newton"),
-            "modified newton + loading 1000": dem(tangent="modified newton", loading_steps="1000"),
         },
     },
     # One element, the same packing at every Gauss point: the macro solution is homogeneous, so the
