@@ -69,12 +69,14 @@ KNOBS = {
     "loading 500 + unbalanced 3e-3": dem(loading_steps="500", unbalanced_force_tolerance="3e-3"),
 }
 # The DEM driving's other knobs (homogeneous_2d): the relaxation cap, a loading rate instead of a step
-# count (1/s: inertial number 3e-4). Not the time step: the packings are compacted with it, so another
-# time step is another packing (16 % off the reference's, the packings' scatter) and needs a reference
-# of its own.
+# count (1/s: inertial number 3e-4), and the time step. The packings are compacted with the time step,
+# so another time step is another packing (16 % off the reference's, the packings' scatter): that setting
+# has a reference of its own, fe2dem-rve with the same time step ("reference rve").
 DRIVING = {
     "relaxation cap 5000": dem(maximum_relaxation_steps="5000"),
     "loading rate 1/s": dem(loading_strain_rate="1"),
+    "time step / 2": {("Material", "DEM RVE", "Integration", "time step"): "2.25e-6",
+                      "reference rve": {("Integration", "time step"): "2.25e-6"}},
 }
 
 CASES = {
@@ -437,7 +439,8 @@ def main():
     def ensemble(label, overrides, rve=False, n_particles=None):
         runs = []
         for s in range(1, seeds + 1):
-            folder = os.path.join(out, "runs", label.replace(" ", "_").replace("+", "and"), f"seed{s}")
+            folder = os.path.join(out, "runs", label.replace(" ", "_").replace("+", "and").replace("/", "over"),
+                                  f"seed{s}")
             if rve or "rve" in overrides:
                 r = run_rve(args, case, s, folder, n_particles, overrides.get("rve"))
             else:
@@ -462,7 +465,9 @@ def main():
     rows, setting_curves = [], {}
     curve_rows = [("reference", r["seed"], *c) for r in ref_ok for c in r["curve"]]
     for name in names:
-        runs = ensemble(name, case["settings"][name])
+        setting = dict(case["settings"][name])
+        own_reference = setting.pop("reference rve", None)  # a setting that changes the packings
+        runs = ensemble(name, setting)
         ok = [r for r in runs if r["completed"]]
         row = {"setting": name, "seeds": len(runs), "completed": len(ok)}
         for key in ("wall", "rve_cpu", "dem_steps", "newton", "cutbacks"):
@@ -473,9 +478,13 @@ def main():
         if len(ok) >= 2:
             curves = [r["curve"] for r in ok]
             setting_curves[name] = curves
-            pairs = [(r["curve"], reference_by_seed[r["seed"]]) for r in ok if r["seed"] in reference_by_seed] \
+            against, against_by_seed = reference_curves, reference_by_seed
+            if own_reference is not None:  # the same packings on fe2dem-rve, prepared as the setting prepares them
+                own = [r for r in ensemble(name + " reference", {"rve": own_reference}) if r["completed"]]
+                against, against_by_seed = [r["curve"] for r in own], {r["seed"]: r["curve"] for r in own}
+            pairs = [(r["curve"], against_by_seed[r["seed"]]) for r in ok if r["seed"] in against_by_seed] \
                 if rve_reference else None
-            row.update(errors(curves, reference_curves, grid, case, pairs))
+            row.update(errors(curves, against, grid, case, pairs))
             curve_rows += [(name, r["seed"], *c) for r in ok for c in r["curve"]]
         rows.append(row)
     # the front is over the FE2 settings; a setting that reruns the reference ("rve") is its error floor
