@@ -83,5 +83,8 @@ namespace fe2dem::micro
     track_energy          = prm.get_bool("energy tracking");
     runaway_factor        = prm.get_double("runaway kinetic energy factor");
     prm.leave_subsection();
+    // every range where it is read, also of entries a program overrides before use (issue 28: a local
+    // damping of 5 ran, unused); the 2D thickness when the system is built, which knows the dimension
+    validate(3);
   }
 } // namespace fe2dem::micro

@@ -24,6 +24,12 @@ sed 's/set normal stiffness     = 1e5/set normal stiffness     = -1e5/' "$prm_di
 out=$("$exe" "$work/negative.prm" 2>&1); rc=$?
 [ $rc -eq 1 ] || fail "negative stiffness: exit code $rc"
 echo "$out" | grep -q "normal stiffness" || fail "negative stiffness not named: $out"
+# a value out of its documented range is refused where it is read, even where the program overrides it
+sed 's/set density   = 2650/set density   = 2650\n  set local damping = 5/' "$prm_dir/biaxial_2d.prm" > "$work/damping.prm"
+grep -q "local damping = 5" "$work/damping.prm" || fail "the local damping edit did not apply"
+out=$("$exe" "$work/damping.prm" 2>&1); rc=$?
+[ $rc -eq 1 ] || fail "local damping 5: exit code $rc"
+echo "$out" | grep -q "local damping" || fail "local damping 5 not named: $out"
 
 printf 'not HDF5\n' > "$work/not.h5"
 for f in "$work/missing.h5" "$work/not.h5"; do
