@@ -25,6 +25,20 @@ namespace fe2dem::micro
         case RadiusDistribution::lognormal:
           require(dist.median > 0.0, "lognormal median", dist.median, "> 0");
           require(dist.sigma >= 0.0, "lognormal sigma", dist.sigma, ">= 0");
+          {
+            // the share of the lognormal inside [r_min, r_max]: Phi(b) - Phi(a), a, b the bounds of
+            // ln(r / median) / sigma; below 1e-6 the rejection below would all but never end (issue 28:
+            // radii given in mm with a median in m)
+            const auto   Phi = [](double x) { return 0.5 * std::erfc(-x / std::sqrt(2.0)); };
+            const double a = std::log(dist.r_min / dist.median), b = std::log(dist.r_max / dist.median);
+            const double share = dist.sigma > 0.0 ? Phi(b / dist.sigma) - Phi(a / dist.sigma) : (a <= 0.0 && b >= 0.0);
+            if (!(share >= 1e-6))
+              throw InputError("the lognormal radius distribution (median " + round_trip_string(dist.median) +
+                               " m, sigma " + round_trip_string(dist.sigma) + ") puts a share of " +
+                               round_trip_string(share) + " of its radii between the minimum radius " +
+                               round_trip_string(dist.r_min) + " m and the maximum radius " +
+                               round_trip_string(dist.r_max) + " m: they should bracket the median (in m)");
+          }
           for (auto &r : radii)
             do // Box-Muller, truncated to [r_min, r_max] by rejection
               {

@@ -114,6 +114,27 @@ TEST(RadiusDistribution, LognormalMedianAndTruncation)
   EXPECT_EQ(draw_radii(50, d, 5), draw_radii(50, d, 5)); // reproducible from the seed
 }
 
+TEST(RadiusDistribution, ALognormalThatCannotBeSampledIsRefused)
+{
+  // bounds in mm with the median in m: no radius falls between them, and rejection sampling would not end
+  RadiusDistribution d;
+  d.kind = RadiusDistribution::lognormal, d.median = 1e-3, d.sigma = 0.2, d.r_min = 0.9, d.r_max = 1.1;
+  try
+    {
+      draw_radii(10, d, 1);
+      FAIL() << "accepted";
+    }
+  catch (const InputError &e)
+    {
+      EXPECT_NE(std::string(e.what()).find("minimum radius"), std::string::npos) << e.what();
+    }
+  d.sigma = 0.0; // a single radius outside the bounds
+  d.r_min = 0.5e-3, d.r_max = 0.8e-3;
+  EXPECT_THROW(draw_radii(10, d, 1), InputError);
+  d.r_max = 1.2e-3; // inside: every radius is the median
+  EXPECT_EQ(draw_radii(3, d, 1), (std::vector<double>(3, 1e-3)));
+}
+
 TEST(RadiusDistribution, ListIsRepeatedAndValidated)
 {
   RadiusDistribution d;
