@@ -74,6 +74,8 @@ namespace fe2dem::micro
     const std::size_t n = radii.size();
     require(n > 0, "number of particles", static_cast<double>(n), "> 0");
     require(packing_fraction > 0.0 && packing_fraction < 1.0, "gas packing fraction", packing_fraction, "(0,1)");
+    // a disk's volume is pi r^2 t: without this, t = 0 was reported as a packing fraction too high (issue 28)
+    require(dim == 3 || thickness > 0.0, "thickness", thickness, "> 0 m (2D: the disks' thickness)");
     Random       rng(seed);
     Packing<dim> p;
     p.radius     = radii;

@@ -30,6 +30,11 @@ grep -q "local damping = 5" "$work/damping.prm" || fail "the local damping edit 
 out=$("$exe" "$work/damping.prm" 2>&1); rc=$?
 [ $rc -eq 1 ] || fail "local damping 5: exit code $rc"
 echo "$out" | grep -q "local damping" || fail "local damping 5 not named: $out"
+sed 's/set thickness = 2e-3/set thickness = 0/' "$prm_dir/biaxial_2d.prm" > "$work/thickness.prm"
+grep -q "thickness = 0" "$work/thickness.prm" || fail "the thickness edit did not apply"
+out=$("$exe" "$work/thickness.prm" 2>&1); rc=$?
+[ $rc -eq 1 ] || fail "thickness 0: exit code $rc"
+echo "$out" | grep -q "parameter 'thickness'" || fail "thickness 0 not named: $out"
 
 printf 'not HDF5\n' > "$work/not.h5"
 for f in "$work/missing.h5" "$work/not.h5"; do
