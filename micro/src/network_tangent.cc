@@ -153,10 +153,10 @@ namespace fe2dem::micro
 
     // Degrees of freedom: translations (but those of the first particle with contacts, held: the
     // packing's translation is no deformation) and rotations of the particles with contacts.
-    const int           per_particle = dim + (rotation ? nr : 0);
-    std::vector<long>   first(N, -1);
-    long                n_dofs = 0;
-    std::size_t         held   = N;
+    const int         n_spins = rotation ? nr : 0;
+    std::vector<long> first_translation(N, -1), first_spin(N, -1);
+    long              n_dofs = 0;
+    std::size_t       held   = N;
     for (std::size_t k = 0; k < N; ++k)
       {
         if (count[k] == 0)
@@ -166,12 +166,14 @@ namespace fe2dem::micro
           }
         if (held == N)
           held = k;
-        first[k] = n_dofs;
-        n_dofs += per_particle;
+        else
+          first_translation[k] = n_dofs, n_dofs += dim;
+        if (rotation)
+          first_spin[k] = n_dofs, n_dofs += n_spins;
       }
     out.n_dofs = static_cast<std::size_t>(n_dofs);
-    auto translation = [&](uint32_t k, int a) -> long { return k == held ? -1 : first[k] + a; };
-    auto spin        = [&](uint32_t k, int a) -> long { return rotation ? first[k] + dim + a : -1; };
+    auto translation = [&](uint32_t k, int a) -> long { return first_translation[k] < 0 ? -1 : first_translation[k] + a; };
+    auto spin        = [&](uint32_t k, int a) -> long { return first_spin[k] < 0 ? -1 : first_spin[k] + a; };
 
     // K = -dR/dq (stiffness), B = dR/dE, S_q = d(sigma V)/dq, S_E = d(sigma V)/dE.
     std::vector<Eigen::Triplet<double>> K_entries;
@@ -179,58 +181,52 @@ namespace fe2dem::micro
     Eigen::MatrixXd                     S_q = Eigen::MatrixXd::Zero(n_e, n_dofs);
     Eigen::Matrix<double, n_e, n_e>     S_E = Eigen::Matrix<double, n_e, n_e>::Zero();
     constexpr int                       rows = ContactJacobian<dim>::rows;
+    using Column                              = Eigen::Matrix<double, rows, 1>;
     for (const Touching &t : contacts)
       {
         const ContactJacobian<dim> J = contact_jacobian<dim>(t.l, t.fn, t.h, t.kn, t.kt, law.friction, t.sliding, t.a_i, t.a_j);
-        // the outputs: force on j (+ rows of u_j, - rows of u_i), torque on i, torque on j
-        auto output_dof = [&](int r) -> long {
-          if (r < dim)
-            return translation(t.j, r);
-          return r < dim + nr ? spin(t.i, r - dim) : spin(t.j, r - dim - nr);
+        // dR of one change d of the contact's outputs (force on j, torque on i, torque on j): the force on
+        // j into u_j's rows, minus it into u_i's, the torques into the spins' rows
+        auto scatter = [&](const Column &d, auto &&add) {
+          for (int r = 0; r < dim; ++r)
+            if (d[r] != 0.0)
+              {
+                if (const long row = translation(t.j, r); row >= 0)
+                  add(row, d[r]);
+                if (const long row = translation(t.i, r); row >= 0)
+                  add(row, -d[r]);
+              }
+          for (int r = 0; r < n_spins; ++r)
+            {
+              if (const long row = spin(t.i, r); row >= 0 && d[dim + r] != 0.0)
+                add(row, d[dim + r]);
+              if (const long row = spin(t.j, r); row >= 0 && d[dim + nr + r] != 0.0)
+                add(row, d[dim + nr + r]);
+            }
         };
         // columns: u_j (dl = +du_j), u_i (dl = -du_i), theta_i (a_i dw + dts/2), theta_j
-        struct Column
-        {
-          long                            dof;
-          Eigen::Matrix<double, rows, 1> d;
-        };
-        std::vector<Column> columns;
+        std::array<std::pair<long, Column>, 2 * dim + 2 * nr> columns;
+        int                                                   n_columns = 0;
         for (int a = 0; a < dim; ++a)
           {
-            columns.push_back({translation(t.j, a), J.by_l.col(a)});
-            columns.push_back({translation(t.i, a), -J.by_l.col(a)});
+            columns[n_columns++] = {translation(t.j, a), J.by_l.col(a)};
+            columns[n_columns++] = {translation(t.i, a), -J.by_l.col(a)};
           }
-        if (rotation)
-          for (int a = 0; a < nr; ++a)
-            {
-              columns.push_back({spin(t.i, a), t.a_i * J.by_w.col(a) + 0.5 * J.by_twist.col(a)});
-              columns.push_back({spin(t.j, a), t.a_j * J.by_w.col(a) + 0.5 * J.by_twist.col(a)});
-            }
-        for (const Column &col : columns)
+        for (int a = 0; a < n_spins; ++a)
           {
-            if (col.dof < 0)
+            columns[n_columns++] = {spin(t.i, a), t.a_i * J.by_w.col(a) + 0.5 * J.by_twist.col(a)};
+            columns[n_columns++] = {spin(t.j, a), t.a_j * J.by_w.col(a) + 0.5 * J.by_twist.col(a)};
+          }
+        for (int c = 0; c < n_columns; ++c)
+          {
+            const auto &[dof, d] = columns[c];
+            if (dof < 0)
               continue;
-            for (int r = 0; r < rows; ++r)
-              {
-                if (r >= dim && !rotation)
-                  break;
-                const long row = output_dof(r);
-                if (col.d[r] == 0.0)
-                  continue;
-                if (r < dim)
-                  {
-                    if (row >= 0)
-                      K_entries.emplace_back(row, col.dof, -col.d[r]);
-                    if (const long row_i = translation(t.i, r); row_i >= 0)
-                      K_entries.emplace_back(row_i, col.dof, col.d[r]);
-                  }
-                else if (row >= 0)
-                  K_entries.emplace_back(row, col.dof, -col.d[r]);
-              }
+            scatter(d, [&](long row, double v) { K_entries.emplace_back(row, dof, -v); });
             // stress: d(sigma V)_ab = -(df_a l_b + f_a dl_b); dl = +-du for the translations
             for (int a = 0; a < dim; ++a)
               for (int b = 0; b < dim; ++b)
-                S_q(a * dim + b, col.dof) -= col.d[a] * t.l[b];
+                S_q(a * dim + b, dof) -= d[a] * t.l[b];
           }
         for (int a = 0; a < dim; ++a)
           for (int b = 0; b < dim; ++b)
@@ -244,22 +240,8 @@ namespace fe2dem::micro
         for (int e = 0; e < dim; ++e)
           for (int f = 0; f < dim; ++f)
             {
-              const Eigen::Matrix<double, rows, 1> d = J.by_l.col(e) * t.l[f];
-              for (int r = 0; r < rows; ++r)
-                {
-                  if (r >= dim && !rotation)
-                    break;
-                  const long row = output_dof(r);
-                  if (r < dim)
-                    {
-                      if (row >= 0)
-                        B(row, e * dim + f) += d[r];
-                      if (const long row_i = translation(t.i, r); row_i >= 0)
-                        B(row_i, e * dim + f) -= d[r];
-                    }
-                  else if (row >= 0)
-                    B(row, e * dim + f) += d[r];
-                }
+              const Column d = J.by_l.col(e) * t.l[f];
+              scatter(d, [&](long row, double v) { B(row, e * dim + f) += v; });
               for (int a = 0; a < dim; ++a)
                 {
                   S_E(a * dim + e, e * dim + f) -= J.force[a] * t.l[f]; // f_a dl_b, b = e
