@@ -2,7 +2,9 @@
 // (mpirun -np N fe2dem case.prm), or its continuation from a checkpoint written by an earlier run (any
 // number of ranks); DEM parameters that differ from the checkpoint's are refused unless accepted.
 // fe2dem --check A.prm [B.prm ...]: parses and validates parameter files without running them.
-// Exit codes: 0 done, 1 bad input (named), 2 usage, 3 a load step that could not be completed.
+// Exit codes: 0 done, 1 bad input (named), 2 usage, 3 a load step that could not be completed. An error
+// raised on one rank only is printed by that rank and ends every rank through MPI_Abort with its code.
+#include <fe2dem/coupling/exchange.h>
 #include <fe2dem/coupling/material_parameters.h>
 #include <fe2dem/macro/parameters.h>
 #include <fe2dem/macro/quasistatic_solver.h>
@@ -15,6 +17,7 @@
 #include <fstream>
 #include <iostream>
 #include <sstream>
+#include <tuple>
 
 namespace
 {
@@ -114,6 +117,11 @@ int main(int argc, char **argv)
                              "--check A.prm [B.prm ...] | --print-parameters\n");
       return 2;
     }
+  // Errors raised on one rank only end every rank (coupling::every_rank_error): a communicator kept for it.
+  MPI_Comm verdict;
+  MPI_Comm_dup(comm, &verdict);
+  int         code = 0;
+  std::string error;
   try
     {
       if (!std::ifstream(argv[1]))
@@ -123,25 +131,31 @@ int main(int argc, char **argv)
       prm.parse_input(argv[1]);
       macro::Parameters p;
       p.parse(prm);
-      return p.dimension == 2 ? run<2>(p, comm, root, restart) : run<3>(p, comm, root, restart);
+      code = p.dimension == 2 ? run<2>(p, comm, root, restart) : run<3>(p, comm, root, restart);
     }
   catch (const dealii::ExceptionBase &e)
     {
       std::ostringstream info;
       e.print_info(info);
-      if (root)
-        std::fprintf(stderr, "fe2dem: error in the parameter file %s:\n%s\n", argv[1], info.str().c_str());
-      return 1;
+      code  = 1;
+      error = std::string("fe2dem: error in the parameter file ") + argv[1] + ":\n" + info.str();
     }
   catch (const base::InputError &e)
     {
-      if (root)
-        std::fprintf(stderr, "fe2dem: error in %s: %s\n", argv[1], e.what());
-      return 1;
+      code  = 1;
+      error = std::string("fe2dem: error in ") + argv[1] + ": " + e.what();
     }
   catch (const std::exception &e)
     {
-      std::fprintf(stderr, "fe2dem: error: %s\n", e.what());
-      return 1;
+      code  = 1;
+      error = std::string("fe2dem: error: ") + e.what();
     }
+  if (!error.empty())
+    {
+      std::tie(code, error) = coupling::every_rank_error(verdict, code, error);
+      if (root)
+        std::fprintf(stderr, "%s\n", error.c_str());
+    }
+  MPI_Comm_free(&verdict);
+  return code;
 }

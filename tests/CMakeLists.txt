@@ -55,3 +55,12 @@ add_test(NAME bench.fe2-front-quick
 add_test(NAME scripts.shear-band
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/shear_band.py ${CMAKE_SOURCE_DIR}/scripts
                  ${CMAKE_CURRENT_BINARY_DIR}/shear-band-output)
+
+# One rank's error ends every rank (issue 28, 4): in the preparation, in a step and in a restart.
+add_executable(fe2dem-test-damage-checkpoint tools/damage_checkpoint.cc)
+target_include_directories(fe2dem-test-damage-checkpoint SYSTEM PRIVATE ${HDF5_INCLUDE_DIRS})
+target_compile_definitions(fe2dem-test-damage-checkpoint PRIVATE ${HDF5_DEFINITIONS})
+target_link_libraries(fe2dem-test-damage-checkpoint PRIVATE ${HDF5_LIBRARIES} MPI::MPI_CXX)
+add_test(NAME fe2dem.rank-errors
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/fe2dem_rank_errors.sh $<TARGET_FILE:fe2dem> ${MPIEXEC_EXECUTABLE}
+                 ${CMAKE_SOURCE_DIR}/prm $<TARGET_FILE:fe2dem-test-damage-checkpoint>)

@@ -1,5 +1,6 @@
 #include <fe2dem/coupling/checkpoint.h>
 #include <fe2dem/base/errors.h>
+#include <fe2dem/coupling/exchange.h>
 
 #include <hdf5.h>
 
@@ -341,25 +342,6 @@ namespace fe2dem::coupling
       throw InputError("checkpoint " + path + ": cannot rename " + temporary + " to it");
   }
 
-  namespace
-  {
-    /// Collective: the message of the lowest rank whose message is not empty (empty on every rank if none).
-    std::string first_message(MPI_Comm comm, const std::string &local)
-    {
-      int rank = 0, n_ranks = 1;
-      MPI_Comm_rank(comm, &rank);
-      MPI_Comm_size(comm, &n_ranks);
-      int mine = local.empty() ? n_ranks : rank, first = n_ranks;
-      MPI_Allreduce(&mine, &first, 1, MPI_INT, MPI_MIN, comm);
-      if (first == n_ranks)
-        return {};
-      unsigned long long size = local.size();
-      MPI_Bcast(&size, 1, MPI_UNSIGNED_LONG_LONG, first, comm);
-      std::string message = rank == first ? local : std::string(size, ' ');
-      MPI_Bcast(message.data(), static_cast<int>(size), MPI_CHAR, first, comm);
-      return message;
-    }
-  } // namespace
 
   template <int dim>
   CheckpointData read_checkpoint(MPI_Comm comm, const std::string &path, MaterialEvaluator<dim> &material)
@@ -439,10 +421,10 @@ namespace fe2dem::coupling
           }
       }
     // Collective verdict, so that no rank waits for another that gave up; every rank throws the same.
-    failure = first_message(comm, failure);
+    failure = detail::first_message(comm, failure);
     if (!failure.empty())
       file.fail(failure);
-    d.parameter_differences = first_message(comm, material.loaded_parameter_differences());
+    d.parameter_differences = detail::first_message(comm, material.loaded_parameter_differences());
     return d;
   }
 

@@ -64,10 +64,17 @@ namespace fe2dem::macro
         }
       summary.last_step = step;
 
+      // Test hook of the one-rank error path (tests/apps/fe2dem_rank_errors.sh): FE2DEM_FAIL_AT="STEP RANK"
+      // raises an error on that rank alone as that step starts.
+      unsigned int fail_step = 0, fail_rank = 0;
+      if (const char *at = std::getenv("FE2DEM_FAIL_AT"); at && std::sscanf(at, "%u %u", &fail_step, &fail_rank) != 2)
+        throw InputError(std::string("FE2DEM_FAIL_AT='") + at + "': expected 'STEP RANK'");
       while (t < tp.end_time * (1 - 1e-12))
         {
           StepRecord record;
           record.step = step + 1;
+          if (record.step == fail_step && Utilities::MPI::this_mpi_process(comm) == fail_rank)
+            throw base::SimulationError("step " + std::to_string(fail_step) + ": the error that FE2DEM_FAIL_AT asks for");
           bool        done = false;
           std::string failure;
           while (!done)

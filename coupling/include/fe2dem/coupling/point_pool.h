@@ -15,6 +15,7 @@
 //   void diagnostics(double *values) const;                     // of the committed state
 #pragma once
 
+#include <fe2dem/base/errors.h>
 #include <fe2dem/coupling/exchange.h>
 #include <fe2dem/coupling/fd_tangent.h>
 #include <fe2dem/coupling/load_balance.h>
@@ -108,9 +109,19 @@ namespace fe2dem::coupling
       const auto   start    = std::chrono::steady_clock::now();
       const std::size_t mine = first_of(rank_ + 1) - first_of(rank_);
       double       reported = 0;
+      std::string failure; // this rank's first point that could not be set up; 'I' input error, 'E' other
       for (std::size_t k = first_of(rank_); k < first_of(rank_ + 1); ++k)
         {
-          owned_.push_back(Entry{all_ids_[k], factory_(all_ids_[k]), false, false, {}, {}, {}, {}, {}, {}, 0.0});
+          try
+            {
+              owned_.push_back(Entry{all_ids_[k], factory_(all_ids_[k]), false, false, {}, {}, {}, {}, {}, {}, 0.0});
+            }
+          catch (const std::exception &e)
+            {
+              failure = (dynamic_cast<const base::InputError *>(&e) ? "I" : "E") + std::string("material point (") +
+                        point_name(all_ids_[k]) + ") on rank " + std::to_string(rank_) + ": " + e.what();
+              break;
+            }
           const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
           if (rank_ == 0 && seconds > reported + 30)
             {
@@ -119,6 +130,13 @@ namespace fe2dem::coupling
                           seconds);
               std::fflush(stdout);
             }
+        }
+      // Collective verdict, so that no rank waits in the solver for another that gave up (issue 28, 4).
+      if (failure = detail::first_message(comm_, failure); !failure.empty())
+        {
+          if (failure[0] == 'I')
+            throw base::InputError(failure.substr(1));
+          throw std::runtime_error(failure.substr(1));
         }
       for (auto &e : owned_)
         {
