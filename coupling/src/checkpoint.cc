@@ -1,7 +1,9 @@
 #include <fe2dem/coupling/checkpoint.h>
 #include <fe2dem/base/errors.h>
+#include <fe2dem/base/files.h>
 #include <fe2dem/coupling/exchange.h>
 
+#include <boost/crc.hpp>
 #include <hdf5.h>
 
 #include <algorithm>
@@ -49,6 +51,8 @@ namespace fe2dem::coupling
         const hid_t access = H5Pcreate(H5P_FILE_ACCESS);
         if (comm != MPI_COMM_NULL)
           H5Pset_fapl_mpio(access, comm, MPI_INFO_NULL);
+        if (write) // object headers and B-trees of version 2 carry checksums of their own
+          H5Pset_libver_bounds(access, H5F_LIBVER_V18, H5F_LIBVER_LATEST);
         id_ = write ? H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, access)
                     : H5Fopen(path.c_str(), H5F_ACC_RDONLY, access);
         H5Pclose(access);
@@ -91,7 +95,16 @@ namespace fe2dem::coupling
         const hsize_t dims[1] = {total};
         const hid_t   space   = H5Screate_simple(1, dims, nullptr);
         const hid_t   create  = H5Pcreate(H5P_DATASET_CREATE);
-        H5Pset_fill_time(create, H5D_FILL_TIME_NEVER);
+        if (total > 0)
+          {
+            // Every chunk carries a Fletcher-32 checksum that H5Dread verifies (issue 28, 6): a damaged
+            // file is refused naming the dataset. Filters need chunks; 1 MiB ones.
+            const hsize_t chunk[1] = {std::min<hsize_t>(total, std::max<hsize_t>(1, (1u << 20) / sizeof(T)))};
+            H5Pset_chunk(create, 1, chunk);
+            H5Pset_fletcher32(create);
+          }
+        else
+          H5Pset_fill_time(create, H5D_FILL_TIME_NEVER);
         const hid_t set = H5Dcreate2(id_, name.c_str(), native_type<T>(), space, H5P_DEFAULT, create, H5P_DEFAULT);
         H5Pclose(create);
         herr_t status = set < 0 ? -1 : 0;
@@ -147,8 +160,9 @@ namespace fe2dem::coupling
         return dims[0];
       }
 
+      /// verify = false: the chunks' checksums are not checked (the caller checks its own).
       template <class T>
-      void read(const std::string &name, std::uint64_t offset, T *data, std::uint64_t count) const
+      void read(const std::string &name, std::uint64_t offset, T *data, std::uint64_t count, bool verify = true) const
       {
         if (offset + count > size(name))
           fail("'" + name + "' is shorter than its index says (corrupt?)");
@@ -159,10 +173,13 @@ namespace fe2dem::coupling
         const hsize_t start[1] = {offset}, n[1] = {count};
         const hid_t   memory   = H5Screate_simple(1, n, nullptr);
         H5Sselect_hyperslab(space, H5S_SELECT_SET, start, nullptr, n, nullptr);
-        const herr_t status = H5Dread(set, native_type<T>(), memory, space, H5P_DEFAULT, data);
-        H5Sclose(memory), H5Sclose(space), H5Dclose(set);
+        const hid_t transfer = H5Pcreate(H5P_DATASET_XFER);
+        if (!verify)
+          H5Pset_edc_check(transfer, H5Z_DISABLE_EDC);
+        const herr_t status = H5Dread(set, native_type<T>(), memory, space, transfer, data);
+        H5Pclose(transfer), H5Sclose(memory), H5Sclose(space), H5Dclose(set);
         if (status < 0)
-          fail("cannot read '" + name + "'");
+          fail("cannot read '" + name + "': damaged (its checksum does not match) or truncated");
       }
 
       template <class T>
@@ -210,6 +227,14 @@ namespace fe2dem::coupling
       return lines;
     }
 
+    /// CRC-32 (IEEE 802.3) of a point's state bytes.
+    std::uint32_t crc32(const std::vector<char> &bytes)
+    {
+      boost::crc_32_type crc;
+      crc.process_bytes(bytes.data(), bytes.size());
+      return crc.checksum();
+    }
+
     std::vector<char> chars(const std::string &s) { return std::vector<char>(s.begin(), s.end()); }
 
     /// Sum of `count` over the ranks before this one, and over all ranks.
@@ -243,6 +268,10 @@ namespace fe2dem::coupling
         const auto qs    = file.read_all<std::uint32_t>("/material/q");
         offsets_         = file.read_all<std::uint64_t>("/material/offset");
         sizes_           = file.read_all<std::uint64_t>("/material/size");
+        if (file.has("/material/checksum")) // absent in files written before they were kept
+          checksums_ = file.read_all<std::uint32_t>("/material/checksum");
+        if (!checksums_.empty() && checksums_.size() != cells.size())
+          file.fail("the material-point checksums do not match the index (corrupt?)");
         if (qs.size() != cells.size() || offsets_.size() != cells.size() || sizes_.size() != cells.size())
           file.fail("the material-point index is inconsistent (corrupt?)");
         for (std::size_t k = 0; k < cells.size(); ++k)
@@ -254,13 +283,17 @@ namespace fe2dem::coupling
       {
         const std::size_t k = of_.at(id);
         std::vector<char> state(sizes_[k]);
-        file_.read("/material/state", offsets_[k], state.data(), state.size());
+        // each point's own checksum, so that the damaged point is the one named
+        file_.read("/material/state", offsets_[k], state.data(), state.size(), checksums_.empty());
+        if (!checksums_.empty() && crc32(state) != checksums_[k])
+          throw std::runtime_error("its bytes in the file do not match their checksum (a damaged file)");
         return state;
       }
 
     private:
       const ParallelFile                    &file_;
       std::vector<std::uint64_t>             offsets_, sizes_;
+      std::vector<std::uint32_t>             checksums_;
       std::map<MaterialPointId, std::size_t> of_;
     };
   } // namespace
@@ -311,7 +344,7 @@ namespace fe2dem::coupling
       file.group("/material");
       const auto                 held = material.held_points();
       std::vector<std::uint64_t> cells, offsets, sizes;
-      std::vector<std::uint32_t> qs;
+      std::vector<std::uint32_t> qs, checksums;
       std::vector<char>          bytes;
       for (const auto &id : held)
         {
@@ -320,6 +353,7 @@ namespace fe2dem::coupling
           qs.push_back(id.q);
           offsets.push_back(bytes.size());
           sizes.push_back(state.size());
+          checksums.push_back(crc32(state));
           bytes.insert(bytes.end(), state.begin(), state.end());
         }
       const auto [byte_offset, n_bytes]   = offset_and_total(comm, bytes.size());
@@ -330,13 +364,21 @@ namespace fe2dem::coupling
       file.write("/material/q", n_points, point_offset, qs.data(), qs.size());
       file.write("/material/offset", n_points, point_offset, offsets.data(), offsets.size());
       file.write("/material/size", n_points, point_offset, sizes.data(), sizes.size());
+      file.write("/material/checksum", n_points, point_offset, checksums.data(), checksums.size());
       file.write("/material/state", n_bytes, byte_offset, bytes.data(), bytes.size());
       file.close();
     }
     MPI_Barrier(comm);
     int ok = 1;
     if (rank == 0)
-      ok = std::rename(temporary.c_str(), path.c_str()) == 0;
+      try
+        {
+          base::rename_durably(temporary, path);
+        }
+      catch (const std::exception &)
+        {
+          ok = 0;
+        }
     MPI_Bcast(&ok, 1, MPI_INT, 0, comm);
     if (!ok)
       throw InputError("checkpoint " + path + ": cannot rename " + temporary + " to it");

@@ -1158,6 +1158,71 @@ namespace fe2dem::micro
   }
 
   template <int dim, class Law>
+  void DemSystem<dim, Law>::check_state() const
+  {
+    const auto fail = [](const std::string &why) {
+      throw SimulationError("a DEM state that cannot be (corrupt, or from another build?): " + why);
+    };
+    sync_particles();
+    const std::size_t n = p_.s.size();
+    if (n == 0)
+      fail("no particles");
+    for (const std::size_t size : {p_.x.size(), p_.v.size(), p_.omega.size(), p_.force.size(), p_.torque.size(),
+                                   p_.radius.size(), p_.mass.size(), p_.inv_mass.size(), p_.inv_inertia.size(),
+                                   p_.id.size()})
+      if (size != n)
+        fail("particle arrays of " + std::to_string(n) + " and " + std::to_string(size) + " entries");
+    const auto finite = [](const auto &v) {
+      if constexpr (std::is_arithmetic_v<std::decay_t<decltype(v)>>)
+        return std::isfinite(v);
+      else
+        return v.allFinite();
+    };
+    for (std::size_t k = 0; k < n; ++k)
+      {
+        if (!finite(p_.s[k]) || !finite(p_.x[k]) || !finite(p_.v[k]) || !finite(p_.omega[k]) || !finite(p_.force[k]) ||
+            !finite(p_.torque[k]))
+          fail("particle " + std::to_string(k) + " has a non-finite position, velocity or force");
+        if (!(p_.radius[k] > 0) || !(p_.mass[k] > 0) || !(p_.inv_mass[k] > 0) || !(p_.inv_inertia[k] > 0) ||
+            !std::isfinite(p_.radius[k] + p_.mass[k] + p_.inv_mass[k] + p_.inv_inertia[k]))
+          fail("particle " + std::to_string(k) + " has a radius, mass or inertia that is not positive and finite");
+      }
+    if ((!s_ref_.empty() && s_ref_.size() != n) || (!s_search_ref_.empty() && s_search_ref_.size() != n))
+      fail("Verlet reference positions for " + std::to_string(s_ref_.size()) + " of " + std::to_string(n) + " particles");
+    const std::size_t n_images = cell_.image_offsets().size();
+    const auto        rows     = [&](const PairList &list, const char *what) {
+      if (list.j.size() != list.i.size() || list.image.size() != list.i.size())
+        fail(std::string(what) + " arrays of different lengths");
+      for (std::size_t c = 0; c < list.size(); ++c)
+        if (list.i[c] >= n || list.j[c] >= n || list.image[c] >= n_images)
+          fail(std::string(what) + " row " + std::to_string(c) + " names particles " + std::to_string(list.i[c]) +
+               ", " + std::to_string(list.j[c]) + " of " + std::to_string(n) + " (image " +
+               std::to_string(list.image[c]) + ")");
+    };
+    rows(pairs_, "contact");
+    rows(search_pairs_, "search");
+    if (history_.size() != pairs_.size() || (!rolling_moment_.empty() && rolling_moment_.size() != pairs_.size()))
+      fail("contact histories for " + std::to_string(history_.size()) + " of " + std::to_string(pairs_.size()) +
+           " contact rows");
+    if (!(skin_ >= 0) || !(search_skin_ >= 0) || !std::isfinite(skin_ + search_skin_) ||
+        !(max_displacement_sq_ >= 0) || !std::isfinite(max_displacement_sq_) ||
+        max_radius_ != *std::max_element(p_.radius.begin(), p_.radius.end()))
+      fail("Verlet list parameters that do not fit the particles");
+    if (!L_.allFinite() || !stress_contact_.allFinite() || !stress_kinetic_.allFinite() || !stress_viscous_.allFinite() ||
+        !H_ref_.allFinite() || !H_search_ref_.allFinite())
+      fail("a non-finite stress, velocity gradient or reference cell");
+    try
+      {
+        validate_law_parameters<Law>(law_);
+        integration_.validate(dim);
+      }
+    catch (const std::exception &e)
+      {
+        fail(e.what());
+      }
+  }
+
+  template <int dim, class Law>
   std::vector<typename DemSystem<dim, Law>::StoredHistory> DemSystem<dim, Law>::stored_histories() const
   {
     std::vector<StoredHistory> stored(history_.size());

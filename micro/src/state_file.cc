@@ -1,4 +1,5 @@
 #include <fe2dem/micro/state_file.h>
+#include <fe2dem/base/files.h>
 
 #include <hdf5.h>
 
@@ -192,8 +193,14 @@ namespace fe2dem::micro
       writer("format", signature<dim, Law>());
       copy.visit_state(writer);
     }
-    if (std::rename(temporary.c_str(), path.c_str()) != 0)
-      fail(path, "cannot rename '" + temporary + "' to it");
+    try
+      {
+        base::rename_durably(temporary, path);
+      }
+    catch (const std::exception &e)
+      {
+        fail(path, e.what());
+      }
   }
 
   template <int dim, class Law>
@@ -211,6 +218,14 @@ namespace fe2dem::micro
       fail(path, "the state is not a " + std::to_string(dim) + "D '" + std::string(Law::name) + "' system");
     DemSystem<dim, Law> loaded = system;
     loaded.visit_state(reader);
+    try
+      {
+        loaded.check_state();
+      }
+    catch (const std::exception &e)
+      {
+        fail(path, e.what());
+      }
     system = std::move(loaded); // all or nothing
   }
 

@@ -2,7 +2,7 @@
 # An error raised on one rank only ends the whole 2-rank run (issue 28, 4), named, in a bounded time:
 # in the RVE preparation (a time step above the critical step of some per-point packings only), in a
 # step (FE2DEM_FAIL_AT, the solver's test hook, on either rank) and in a restart (one point's state in
-# the checkpoint damaged, that point owned by rank 1).
+# the checkpoint edited, or damaged on the disk, that point owned by rank 1).
 # usage: fe2dem_rank_errors.sh FE2DEM MPIEXEC PRM_DIR DAMAGE_CHECKPOINT
 set -u
 fe2dem=$1; mpiexec=$2; prm_dir=$3; damage=$4
@@ -61,6 +61,13 @@ run restarted "restarted.prm --restart damaged.h5"
 [ $rc -eq 1 ] || fail "restart: exit $rc, expected 1: $(tail -5 restarted.log)"
 grep -q "the state of material point (cell [0-9]*, q [0-9]) cannot be loaded: a saved material point state belongs to another point" \
   restarted.log || fail "restart: the point not named: $(cat restarted.log)"
+# damaged on the disk: 64 bytes of one point's state, its checksum no longer matches (issue 28, 6)
+cp full/checkpoint-00002.h5 damaged-bytes.h5
+"$damage" damaged-bytes.h5 -1 bytes > /dev/null || fail "damage_checkpoint bytes"
+run restarted-bytes "restarted.prm --restart damaged-bytes.h5"
+[ $rc -eq 1 ] || fail "restart from damaged bytes: exit $rc, expected 1: $(tail -5 restarted-bytes.log)"
+grep -q "the state of material point (cell [0-9]*, q [0-9]) cannot be loaded: its bytes in the file do not match their checksum" \
+  restarted-bytes.log || fail "restart from damaged bytes: not named: $(cat restarted-bytes.log)"
 run intact "restarted.prm --restart full/checkpoint-00002.h5"
 [ $rc -eq 0 ] || fail "the intact checkpoint: exit $rc: $(tail -5 intact.log)"
-echo "restart: a damaged point state refused, exit 1; the intact checkpoint restarts"
+echo "restart: an edited and a damaged point state refused, exit 1; the intact checkpoint restarts"

@@ -1,12 +1,17 @@
 // HDF5 state: continuing after save and load is bitwise identical to never having stopped.
 #include "test_helpers.h"
 
+#include <fe2dem/micro/state_bytes.h>
 #include <fe2dem/micro/state_file.h>
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cctype>
 #include <cstdio>
 #include <fstream>
+#include <map>
+#include <random>
 
 using namespace fe2dem::micro;
 using namespace fe2dem::micro::testing;
@@ -139,4 +144,62 @@ TEST(StateFile, VelocitiesWrittenBetweenStepsReachTheNextStep)
         }
       EXPECT_EQ(a.stress(), b.stress());
     }
+}
+
+// A state in bytes (how RVEs move between ranks and sit in checkpoints) with random bytes overwritten
+// (issue 28, 6): loading it is refused with a message, or gives a state that steps or stops with a
+// SimulationError; never a crash. Loaded rows that named particles that do not exist crashed the
+// Verlet refilter before the state was checked.
+TEST(StateBytes, DamagedBytesAreRefusedOrStepNeverCrash)
+{
+  auto           s  = dense_packing<2>(50, 1e5, 0.5, 3);
+  const Mat<2>   H0 = s.cell().matrix();
+  shear(s, H0, 1, 300);
+  const std::vector<char> bytes = save_state_bytes(s);
+  std::mt19937_64         rng(28);
+  std::map<std::string, int> refused; // by the message's first words
+  int                     loaded = 0, stopped = 0;
+  for (int trial = 0; trial < 400; ++trial)
+    {
+      std::vector<char> damaged = bytes;
+      const std::size_t at      = rng() % (damaged.size() - 8);
+      for (int k = 0; k < 8; ++k)
+        damaged[at + k] = static_cast<char>(rng());
+      auto copy = s;
+      try
+        {
+          load_state_bytes(copy, damaged);
+        }
+      catch (const std::exception &e)
+        {
+          const std::string what = e.what();
+          const std::size_t cause = what.find("build?): ");
+          std::string       key   = cause == std::string::npos ? what.substr(0, 45) : what.substr(cause + 9, 30);
+          key.erase(std::remove_if(key.begin(), key.end(), [](char c) { return std::isdigit(c); }), key.end());
+          ++refused[key];
+          continue;
+        }
+      ++loaded;
+      try
+        {
+          shear(copy, H0, 300, 340); // refilters and rebuilds on the way
+        }
+      catch (const SimulationError &)
+        {
+          ++stopped;
+        }
+    }
+  int n_refused = 0;
+  for (const auto &[what, n] : refused)
+    {
+      std::cout << n << " x " << what << std::endl;
+      n_refused += n;
+    }
+  std::cout << loaded << " loaded (" << stopped << " of them stopped by a SimulationError)" << std::endl;
+  EXPECT_GT(n_refused, 40);
+  EXPECT_GT(loaded, 40);
+  bool rows_named = false;
+  for (const auto &[what, n] : refused)
+    rows_named = rows_named || what.find("row") != std::string::npos;
+  EXPECT_TRUE(rows_named) << "no damaged contact or search row was among the refused";
 }

@@ -179,6 +179,11 @@ namespace fe2dem::micro
     /// Forces the Verlet list to be taken again from the rows of the last search (histories carried over).
     void refilter_verlet_list();
 
+    /// Throws SimulationError naming the first inconsistency of a loaded state: array sizes that differ,
+    /// a contact or search row naming a particle or periodic image that does not exist, a non-finite or
+    /// non-positive value where the step needs a finite or positive one (issue 28, 6).
+    void check_state() const;
+
     /// Visits every member that defines the state (for save/load; see state_file.h): visitor(name, member).
     /// Scratch buffers are rebuilt by every force pass and are not part of the state.
     template <class Visitor>

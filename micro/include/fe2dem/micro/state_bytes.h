@@ -51,6 +51,8 @@ namespace fe2dem::micro
       {
         std::size_t n;
         raw(&n, sizeof n);
+        if (n > (in.size() - at) / sizeof(T)) // before the allocation: a damaged length is not a size
+          throw std::runtime_error("a DEM state in bytes announces more entries than it holds (corrupt?)");
         v.resize(n);
         raw(v.data(), n * sizeof(T));
       }
@@ -80,5 +82,6 @@ namespace fe2dem::micro
     system.visit_state(reader);
     if (reader.at != bytes.size())
       throw std::runtime_error("a DEM state in bytes has trailing data (from another build?)");
+    system.check_state();
   }
 } // namespace fe2dem::micro
