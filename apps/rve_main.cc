@@ -1,6 +1,8 @@
 // fe2dem-rve case.prm: one periodic DEM RVE test for constitutive studies (prepare a packing, then run a
 // loading program), writing a CSV time series and the parameters used into the output folder.
 //   fe2dem-rve --print-parameters   lists every parameter with its documentation and default.
+// Exit codes: 0 done, 1 bad input (named), 2 usage, 3 a target not reached (an unconverged preparation,
+// a program stopped by its step cap or ending off its stress targets; the output so far is written).
 #include <fe2dem/micro/loading_program.h>
 #include <fe2dem/micro/mixed_loading.h>
 #include <fe2dem/micro/network_tangent.h>
@@ -41,6 +43,8 @@ namespace
     std::string checkpoint; ///< start from this FE2 material point's committed state instead
     fe2dem::coupling::MaterialPointId material_point;
     double      target_pressure = 1e5, compaction_friction = 0.0, compaction_damping = 0.2, loading_damping = 0.1;
+    double      stress_tolerance = 0.1;
+    unsigned long preparation_steps = 200000;
     std::string     program = "triaxial";
     LoadingSettings loading;
     std::vector<double> strain_tensor;
@@ -87,6 +91,8 @@ namespace
       prm.declare_entry("compaction friction", "0", Patterns::Double(0),
                         "Friction during compaction (0 gives dense packings); the law's friction applies afterwards");
       prm.declare_entry("compaction local damping", "0.2", Patterns::Double(0, 0.99), "Cundall damping during compaction");
+      prm.declare_entry("maximum steps", "200000", Patterns::Integer(1),
+                        "Step cap of the compaction (exit 3 when it ends there unconverged)");
       prm.leave_subsection();
       prm.enter_subsection("Loading");
       prm.declare_entry("program", "triaxial", Patterns::Selection(loading_program_names()),
@@ -114,6 +120,9 @@ namespace
       prm.declare_entry("target strain", "0.1", Patterns::Double(0), "Axial strain or shear strain gamma at the end");
       prm.declare_entry("local damping", "0.1", Patterns::Double(0, 0.99), "Cundall damping during loading");
       prm.declare_entry("maximum steps", "1000000", Patterns::Integer(1), "Step cap of the loading program");
+      prm.declare_entry("stress tolerance", "0.1", Patterns::Double(0),
+                        "servo-driven programs: largest |sigma - target| at the end, relative to the largest target "
+                        "stress, for a run to count as reaching its targets (exit 3 beyond)");
       prm.leave_subsection();
       prm.enter_subsection("Output");
       prm.declare_entry("folder", "output/rve", Patterns::Anything(), "Output folder (created)");
@@ -162,6 +171,7 @@ namespace
       target_pressure     = prm.get_double("target pressure");
       compaction_friction = prm.get_double("compaction friction");
       compaction_damping  = prm.get_double("compaction local damping");
+      preparation_steps   = prm.get_integer("maximum steps");
       prm.leave_subsection();
       prm.enter_subsection("Loading");
       program         = prm.get("program");
@@ -171,6 +181,7 @@ namespace
       loading.target_strain      = prm.get_double("target strain");
       loading_damping            = prm.get_double("local damping");
       loading.max_steps          = prm.get_integer("maximum steps");
+      stress_tolerance           = prm.get_double("stress tolerance");
       strain_tensor.clear();
       for (const auto &v : dealii::Utilities::split_string_list(prm.get("target strain tensor")))
         strain_tensor.push_back(std::stod(v));
@@ -231,12 +242,13 @@ namespace
   /// Isotropic compaction of the gas to the preparation pressure, then the loading friction and damping;
   /// the compacted state is the reference of the strains.
   template <int dim, class Law, class Elapsed>
-  void prepare(const RunParameters &rp, DemSystem<dim, Law> &rve, typename Law::Parameters law, double loading_friction,
+  bool prepare(const RunParameters &rp, DemSystem<dim, Law> &rve, typename Law::Parameters law, double loading_friction,
                const Elapsed &elapsed)
   {
     std::printf("preparation: %zu particles, isotropic compaction to %.4g Pa ...\n", rve.n_particles(), rp.target_pressure);
     CompactionParameters cp;
     cp.target_pressure = rp.target_pressure;
+    cp.max_steps       = rp.preparation_steps;
     const CompactionReport rep = compress_isotropic(rve, cp);
     rve.zero_velocities();
     const double e = 1.0 / rep.packing_fraction - 1.0;
@@ -252,6 +264,7 @@ namespace
     rve.set_local_damping(rp.loading_damping);
     rve.cell().reset_reference(rve.cell().matrix());
     rve.reset_energy_balance();
+    return rep.converged;
   }
 
   /// The committed RVE of one FE2 material point, with everything it carries (contact histories, its
@@ -301,8 +314,15 @@ namespace
                 d.coordination, d.mechanical_coordination, d.n_network, strain.c_str());
   }
 
+  /// Exit code 3 of fe2dem-rve: the run went to its end, but a target was not reached (said on stderr).
+  int target_missed(const std::string &what)
+  {
+    std::fprintf(stderr, "fe2dem-rve: %s\n", what.c_str());
+    return 3;
+  }
+
   template <int dim, class Law>
-  void run(const RunParameters &rp, ParameterHandler &prm)
+  int run(const RunParameters &rp, ParameterHandler &prm)
   {
     const auto start = std::chrono::steady_clock::now();
     auto elapsed     = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
@@ -326,8 +346,11 @@ namespace
     DemSystem<dim, Law> rve(packing.cell, packing.x, packing.radius, law, ip);
     if (!rp.checkpoint.empty())
       start_from_checkpoint(rp, rve);
-    else
-      prepare(rp, rve, law, loading_friction, elapsed);
+    else if (!prepare(rp, rve, law, loading_friction, elapsed))
+      return target_missed("the preparation did not converge (Preparation: step cap reached before the target pressure, "
+                           "balance and rest; the state reached is in " + rp.output +
+                           "/prepared_packing.txt): raise the number of particles or the gas packing fraction, or "
+                           "lower the time step");
 
     std::ostringstream csv;
     csv << "# fe2dem-rve " << rp.program << ", " << dim << "D; stress tension positive (Pa), strain = "
@@ -388,14 +411,17 @@ namespace
 
     const double   dt = rve.time_step();
     const Mat<dim> H0 = rve.cell().matrix();
-    unsigned long  n_steps = 0;
+    unsigned long  n_steps = 0, program_steps = 0;
     StepDrive<dim, Law> drive;
     bool                increments = false;
+    MixedLoading<dim>   control; // its stress targets are checked at the end
     with_loading_program(rp.program, [&](auto chosen) {
       using Program = decltype(chosen);
-      n_steps       = std::min(Program::n_steps(rp.loading, dt), rp.loading.max_steps);
+      program_steps = Program::n_steps(rp.loading, dt);
+      n_steps       = std::min(program_steps, rp.loading.max_steps);
       drive         = Program::template drive<dim, Law>(rp.loading, H0);
       increments    = Program::increments;
+      control       = stress_control<Program, dim>(rp.loading);
     });
     if (increments) // the strain path
       {
@@ -524,7 +550,7 @@ namespace
           std::printf("%lu of %u increments ended with the packing come apart\n", apart, n_increments);
         std::printf("done in %s: %s/rve.csv%s\n", format_time(elapsed()).c_str(), rp.output.c_str(),
                     rp.tangents == "none" ? "" : (", " + rp.output + "/tangent.csv").c_str());
-        return;
+        return 0;
       }
     std::printf("loading: %s, %lu steps of %.3g s ...\n", rp.program.c_str(), n_steps, dt);
     rve.compute_forces();
@@ -558,6 +584,24 @@ namespace
     write_file_atomically(rp.output + "/rve.csv", csv.str());
     std::printf("done in %s: %s/rve.csv, %s/parameters.prm%s\n", format_time(elapsed()).c_str(), rp.output.c_str(),
                 rp.output.c_str(), rp.checkpoint.empty() ? (", " + rp.output + "/prepared_packing.txt").c_str() : "");
+    if (n_steps < program_steps)
+      return target_missed("the " + rp.program + " program was stopped by 'maximum steps' = " +
+                           std::to_string(rp.loading.max_steps) + " after " + std::to_string(n_steps) + " of its " +
+                           std::to_string(program_steps) + " steps: its target was not reached");
+    rve.compute_forces();
+    const double miss = stress_target_miss<dim>(control, rve.stress());
+    char         percent[32];
+    std::snprintf(percent, sizeof percent, "%.3g %%", 100 * miss);
+    if (miss > 0)
+      std::printf("the stress targets of the %s program are missed by %s at the end\n", rp.program.c_str(), percent);
+    if (miss > rp.stress_tolerance)
+      return target_missed("the " + rp.program + " program ends " + percent +
+                           " off its stress targets ('confining pressure' = " +
+                           round_trip_string(rp.loading.confining_pressure) + " Pa), more than 'stress tolerance' = " +
+                           round_trip_string(rp.stress_tolerance) +
+                           ": the servo did not reach them (too high a target for the strain the servo may apply "
+                           "per step, or too few steps)");
+    return 0;
   }
 } // namespace
 
@@ -584,13 +628,9 @@ int main(int argc, char **argv)
       rp.parse(prm);
       auto dispatch = [&](auto law) {
         using Law = decltype(law);
-        if (rp.dimension == 2)
-          run<2, Law>(rp, prm);
-        else
-          run<3, Law>(rp, prm);
+        return rp.dimension == 2 ? run<2, Law>(rp, prm) : run<3, Law>(rp, prm);
       };
-      with_contact_law(rp.law, dispatch);
-      return 0;
+      return with_contact_law(rp.law, dispatch);
     }
   catch (const dealii::ExceptionBase &e)
     {

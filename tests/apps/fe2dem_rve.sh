@@ -53,6 +53,25 @@ out=$("$exe" "$work/rate.prm" 2>&1); rc=$?
 [ $rc -eq 1 ] || fail "zero strain rate: exit code $rc"
 echo "$out" | grep -q "'strain rate'" || fail "zero strain rate not named: $out"
 
+# targets that are not reached end with exit 3, said (issue 28, 7): a confinement the servo cannot
+# reach, a program stopped by its step cap, a preparation that does not converge
+small() { sed -e "s|output/rve/biaxial_2d|$work/$1|" -e 's/set number of particles = 400/set number of particles = 100/' \
+            -e 's/set target strain      = 0.1/set target strain      = 0.01/' "$prm_dir/biaxial_2d.prm"; }
+small far | sed 's/set confining pressure = 1e5/set confining pressure = 1e9/' > "$work/far.prm"
+out=$("$exe" "$work/far.prm" 2>&1); rc=$?
+[ $rc -eq 3 ] || fail "an unreachable confinement: exit code $rc"
+echo "$out" | grep -q "the triaxial program ends 9[0-9.]* % off its stress targets ('confining pressure' = 1000000000 Pa)" ||
+  fail "an unreachable confinement not said: $out"
+[ -s "$work/far/rve.csv" ] || fail "an unreachable confinement: rve.csv not written"
+small capped | sed 's/set strain rate        = 1/set strain rate        = 1\n  set maximum steps = 500/' > "$work/capped.prm"
+out=$("$exe" "$work/capped.prm" 2>&1); rc=$?
+[ $rc -eq 3 ] && echo "$out" | grep -q "stopped by 'maximum steps' = 500 after 500 of its 2223 steps" ||
+  fail "a program stopped by its step cap: exit code $rc: $out"
+small unprepared | sed 's/set target pressure = 1e5/set target pressure = 1e5\n  set maximum steps = 100/' > "$work/unprepared.prm"
+out=$("$exe" "$work/unprepared.prm" 2>&1); rc=$?
+[ $rc -eq 3 ] && echo "$out" | grep -q "the preparation did not converge" ||
+  fail "an unconverged preparation: exit code $rc: $out"
+
 sed -e "s|output/rve/biaxial_2d|$work/run|" -e 's/set number of particles = 400/set number of particles = 100/' \
     -e 's/set target strain      = 0.1/set target strain      = 0.01/' "$prm_dir/biaxial_2d.prm" > "$work/small.prm"
 "$exe" "$work/small.prm" > "$work/log.txt" 2>&1 || fail "short run failed: $(cat "$work/log.txt")"

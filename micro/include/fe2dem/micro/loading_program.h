@@ -13,6 +13,8 @@
 #include <cmath>
 #include <functional>
 #include <tuple>
+#include <type_traits>
+#include <utility>
 
 namespace fe2dem::micro
 {
@@ -66,10 +68,15 @@ namespace fe2dem::micro
       static constexpr const char *description = "to the confining pressure, 20000 steps at most";
       static constexpr bool        increments = false, strain_driven = false, confined = true;
       static unsigned long n_steps(const LoadingSettings &s, double) { return std::min<unsigned long>(s.max_steps, 20000); }
+      template <int dim>
+      static MixedLoading<dim> control(const LoadingSettings &s)
+      {
+        return MixedLoading<dim>::isotropic(s.confining_pressure);
+      }
       template <int dim, class Law>
       static StepDrive<dim, Law> drive(const LoadingSettings &s, const Mat<dim> &)
       {
-        return servo<dim, Law>(MixedLoading<dim>::isotropic(s.confining_pressure));
+        return servo<dim, Law>(control<dim>(s));
       }
     };
 
@@ -80,10 +87,15 @@ namespace fe2dem::micro
         "drained triaxial (3D) / biaxial plane strain (2D) compression along x at constant confinement";
       static constexpr bool increments = false, strain_driven = true, confined = true;
       static unsigned long  n_steps(const LoadingSettings &s, double dt) { return steps_to_target(s, dt); }
+      template <int dim>
+      static MixedLoading<dim> control(const LoadingSettings &s)
+      {
+        return MixedLoading<dim>::triaxial(-s.strain_rate, s.confining_pressure, s.free_shear);
+      }
       template <int dim, class Law>
       static StepDrive<dim, Law> drive(const LoadingSettings &s, const Mat<dim> &)
       {
-        return servo<dim, Law>(MixedLoading<dim>::triaxial(-s.strain_rate, s.confining_pressure, s.free_shear));
+        return servo<dim, Law>(control<dim>(s));
       }
     };
 
@@ -93,14 +105,19 @@ namespace fe2dem::micro
       static constexpr const char *description = "gamma_xy at constant sigma_yy";
       static constexpr bool        increments = false, strain_driven = true, confined = true;
       static unsigned long         n_steps(const LoadingSettings &s, double dt) { return steps_to_target(s, dt); }
-      template <int dim, class Law>
-      static StepDrive<dim, Law> drive(const LoadingSettings &s, const Mat<dim> &)
+      template <int dim>
+      static MixedLoading<dim> control(const LoadingSettings &s)
       {
         MixedLoading<dim> mixed;
         mixed.strain_rate(0, 1)       = s.strain_rate; // L = gamma_dot e_x (x) e_y
         mixed.stress_controlled(1, 1) = true;
         mixed.target_stress(1, 1)     = -s.confining_pressure;
-        return servo<dim, Law>(mixed);
+        return mixed;
+      }
+      template <int dim, class Law>
+      static StepDrive<dim, Law> drive(const LoadingSettings &s, const Mat<dim> &)
+      {
+        return servo<dim, Law>(control<dim>(s));
       }
     };
 
@@ -137,6 +154,41 @@ namespace fe2dem::micro
       }
     };
   } // namespace programs
+
+  /// The mixed control of a servo-driven program (a static control<dim>(settings)), whose stress targets
+  /// the end of the program is checked against; none (no stress controlled) for the others.
+  template <class Program, int dim, class = void>
+  struct has_stress_control : std::false_type
+  {};
+  template <class Program, int dim>
+  struct has_stress_control<Program, dim,
+                            std::void_t<decltype(Program::template control<dim>(std::declval<const LoadingSettings &>()))>>
+    : std::true_type
+  {};
+  template <class Program, int dim>
+  MixedLoading<dim> stress_control(const LoadingSettings &s)
+  {
+    if constexpr (has_stress_control<Program, dim>::value)
+      return Program::template control<dim>(s);
+    else
+      return MixedLoading<dim>{};
+  }
+
+  /// The largest |sigma - target| over the stress-controlled components, relative to the largest target
+  /// (at least the mean stress |tr sigma| / dim); 0 when nothing is stress-controlled.
+  template <int dim>
+  double stress_target_miss(const MixedLoading<dim> &control, const Mat<dim> &stress)
+  {
+    double miss = 0, scale = std::abs(stress.trace()) / dim;
+    for (int a = 0; a < dim; ++a)
+      for (int b = 0; b < dim; ++b)
+        if (control.stress_controlled(a, b))
+          {
+            miss  = std::max(miss, std::abs(stress(a, b) - control.target_stress(a, b)));
+            scale = std::max(scale, std::abs(control.target_stress(a, b)));
+          }
+    return miss > 0 ? miss / std::max(scale, 1e-300) : 0.0;
+  }
 
   /// The registry, in the order of the prm selection.
   using LoadingPrograms = std::tuple<programs::None, programs::IsotropicCompression, programs::Triaxial,
