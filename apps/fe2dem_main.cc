@@ -9,6 +9,7 @@
 #include <fe2dem/macro/parameters.h>
 #include <fe2dem/macro/quasistatic_solver.h>
 #include <fe2dem/base/errors.h>
+#include "required_entries.h"
 
 #include <deal.II/base/mpi.h>
 #include <deal.II/base/parameter_handler.h>
@@ -61,6 +62,7 @@ namespace
         if (!std::ifstream(path))
           throw base::InputError(std::string("cannot open the parameter file '") + path + "'");
         prm.parse_input(path);
+        apps::require_case_entries(prm);
         macro::Parameters p;
         p.parse(prm);
         if (root)
@@ -129,6 +131,7 @@ int main(int argc, char **argv)
       if (!restart.file.empty() && !std::ifstream(restart.file))
         throw base::InputError("--restart: cannot open the checkpoint file '" + restart.file + "'");
       prm.parse_input(argv[1]);
+      apps::require_case_entries(prm);
       macro::Parameters p;
       p.parse(prm);
       code = p.dimension == 2 ? run<2>(p, comm, root, restart) : run<3>(p, comm, root, restart);

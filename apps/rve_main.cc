@@ -12,6 +12,7 @@
 #include <fe2dem/micro/packing.h>
 #include <fe2dem/micro/packing_file.h>
 #include <fe2dem/micro/rve.h>
+#include "required_entries.h"
 #include <fe2dem/coupling/dem_rve_material.h>
 #include <fe2dem/coupling/point_pool.h>
 #include <fe2dem/coupling/checkpoint.h>
@@ -60,7 +61,7 @@ namespace
     static void declare(ParameterHandler &prm)
     {
       prm.enter_subsection("Packing");
-      prm.declare_entry("dimension", "2", Patterns::Integer(2, 3), "2 (disks) or 3 (spheres)");
+      prm.declare_entry("dimension", "2", Patterns::Integer(2, 3), "2 (disks) or 3 (spheres)", true);
       prm.declare_entry("number of particles", "400", Patterns::Integer(2), "Particles of the generated gas");
       prm.declare_entry("minimum radius", "0.9e-3", Patterns::Double(0), "m; radii uniform in [min, max]");
       prm.declare_entry("maximum radius", "1.1e-3", Patterns::Double(0), "m");
@@ -82,7 +83,7 @@ namespace
                         "checkpoint: the point as fe2dem names it in its messages: cell, q");
       prm.leave_subsection();
       prm.enter_subsection("Contact law");
-      prm.declare_entry("law", "linear", Patterns::Selection(contact_law_names()), "Contact law");
+      prm.declare_entry("law", "linear", Patterns::Selection(contact_law_names()), "Contact law", true);
       declare_contact_laws(prm);
       prm.leave_subsection();
       IntegrationParameters::declare(prm);
@@ -96,7 +97,7 @@ namespace
       prm.leave_subsection();
       prm.enter_subsection("Loading");
       prm.declare_entry("program", "triaxial", Patterns::Selection(loading_program_names()),
-                        loading_program_descriptions() + " (micro/loading_program.h)");
+                        loading_program_descriptions() + " (micro/loading_program.h)", true);
       prm.declare_entry("target strain tensor", "-0.01, 0, 0, 0.005", Patterns::List(Patterns::Double(), 4, 9),
                         "strain path: components row by row (dim x dim values, symmetric part used)");
       prm.declare_entry("increments", "10", Patterns::Integer(1), "strain path: number of increments");
@@ -624,6 +625,7 @@ int main(int argc, char **argv)
       if (!std::ifstream(argv[1]))
         throw InputError(std::string("cannot open the parameter file '") + argv[1] + "'");
       prm.parse_input(argv[1]);
+      fe2dem::apps::require_case_entries(prm);
       RunParameters rp;
       rp.parse(prm);
       auto dispatch = [&](auto law) {

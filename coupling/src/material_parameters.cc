@@ -70,7 +70,7 @@ namespace fe2dem::coupling
         names += (names.empty() ? "" : "|") + std::string(m.name);
         documentation += (&m == material_models ? "'" : "; '") + std::string(m.name) + "': " + m.description;
       }
-    prm.declare_entry("model", "linear elastic", Selection(names), documentation + ". 2D is plane strain.");
+    prm.declare_entry("model", "linear elastic", Selection(names), documentation + ". 2D is plane strain.", true);
     prm.declare_entry("Young's modulus", "1e9", Double(), "E [Pa] (linear elastic, von mises)");
     prm.declare_entry("Poisson's ratio", "0.3", Double(), "nu in (-1, 0.5) (linear elastic, von mises)");
     prm.declare_entry("stiffness matrix", "", Anything(),

@@ -62,7 +62,7 @@ namespace fe2dem::macro
     prm.declare_entry("type", "box", Patterns::Selection("box|plate with hole|gmsh"),
                       "box: boundary ids 0/1 at x = lower/upper, 2/3 in y, 4/5 in z. plate with hole: a square "
                       "plate centred at the origin with a circular (3D: cylindrical, along z) hole, ids 0/1 in x, 2/3 "
-                      "in y, 4 the hole, 5/6 in z. gmsh: the physical tags of the .msh file are the boundary ids.");
+                      "in y, 4 the hole, 5/6 in z. gmsh: the physical tags of the .msh file are the boundary ids.", true);
     prm.declare_entry("lower corner", "0, 0, 0", Patterns::Anything(), "box: lower corner (x, y[, z]) [m]");
     prm.declare_entry("upper corner", "1, 1, 1", Patterns::Anything(), "box: upper corner (x, y[, z]) [m]");
     prm.declare_entry("subdivisions", "1, 1, 1", Patterns::Anything(), "box: cells per direction before refinement");
@@ -369,7 +369,7 @@ namespace fe2dem::macro
 
   void Parameters::declare(ParameterHandler &prm)
   {
-    prm.declare_entry("dimension", "2", Patterns::Integer(2, 3), "2 (plane strain) or 3");
+    prm.declare_entry("dimension", "2", Patterns::Integer(2, 3), "2 (plane strain) or 3", true);
     GeometryParameters::declare(prm);
     DiscretizationParameters::declare(prm);
     BoundaryConditionParameters::declare(prm);

@@ -105,6 +105,9 @@ end
 subsection Time
   set initial step = 1
 end
+subsection Material
+  set model = linear elastic
+end
 subsection Output
   set folder = $work/pin
 end
@@ -184,4 +187,21 @@ out=$(run2 "$work/stop.prm" 2>&1); rc=$?
 echo "$out" | grep -q "could not be completed after 1 cutbacks" || fail "unfinished step message: $out"
 [ -s "$work/stop/solution.pvd" ] && [ -s "$work/stop/history.csv" ] || fail "no output after a stopped run"
 grep -qi nan "$work/stop/history.csv" && fail "NaN in history.csv"
+# An empty file, and one cut off after an "end", set none of the entries that define a case (issue 28, 3):
+# refused by the run and by --check, naming them; a file cut off inside a subsection is refused too.
+: > "$work/empty.prm"
+head -n "$(grep -n '^end' "$prm_dir/macro/kirsch_2d.prm" | head -1 | cut -d: -f1)" "$prm_dir/macro/kirsch_2d.prm" |
+  grep -v "set dimension" > "$work/cut.prm"
+for f in empty cut; do
+  for mode in run check; do
+    if [ $mode = run ]; then out=$(run1 "$work/$f.prm" 2>&1); else out=$(run1 --check "$work/$f.prm" 2>&1); fi; rc=$?
+    [ $rc -eq 1 ] || fail "$f prm ($mode): exit code $rc: $out"
+    echo "$out" | grep -q "does not set .*'Material/model'.*: these define the case and must be set" ||
+      fail "$f prm ($mode): the missing entries not named: $out"
+  done
+done
+head -n 12 "$prm_dir/macro/kirsch_2d.prm" > "$work/inside.prm"
+grep -q "^subsection" "$work/inside.prm" && ! grep -q "^end" "$work/inside.prm" || fail "kirsch_2d.prm: line 12 is no longer inside its first subsection"
+out=$(run1 "$work/inside.prm" 2>&1); rc=$?
+[ $rc -eq 1 ] && echo "$out" | grep -q "unequal numbers of 'subsection' and 'end'" || fail "a file cut inside a subsection: exit code $rc: $out"
 echo "fe2dem command line: all checks passed"

@@ -53,6 +53,12 @@ out=$("$exe" "$work/rate.prm" 2>&1); rc=$?
 [ $rc -eq 1 ] || fail "zero strain rate: exit code $rc"
 echo "$out" | grep -q "'strain rate'" || fail "zero strain rate not named: $out"
 
+# an empty file sets none of the entries that define a case (issue 28, 3)
+: > "$work/empty.prm"
+out=$("$exe" "$work/empty.prm" 2>&1); rc=$?
+[ $rc -eq 1 ] && echo "$out" | grep -q "does not set 'Contact law/law', 'Loading/program', 'Packing/dimension'" ||
+  fail "an empty prm: exit code $rc: $out"
+
 # targets that are not reached end with exit 3, said (issue 28, 7): a confinement the servo cannot
 # reach, a program stopped by its step cap, a preparation that does not converge
 small() { sed -e "s|output/rve/biaxial_2d|$work/$1|" -e 's/set number of particles = 400/set number of particles = 100/' \
