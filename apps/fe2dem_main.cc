@@ -19,6 +19,7 @@
 #include <iostream>
 #include <sstream>
 #include <tuple>
+#include <type_traits>
 
 namespace
 {
@@ -53,7 +54,7 @@ namespace
   }
 
   /// Parses and validates one parameter file; the error (named as in a run) goes to stderr.
-  bool check(const char *path, bool root)
+  bool check(const char *path, MPI_Comm comm, bool root)
   {
     dealii::ParameterHandler prm;
     macro::Parameters::declare(prm);
@@ -65,6 +66,15 @@ namespace
         apps::require_case_entries(prm);
         macro::Parameters p;
         p.parse(prm);
+        // what a run validates before its first step, DEM packings generated but not compacted
+        const auto set_up = [&](auto dim) {
+          auto material = p.material.create<dim.value>(comm, coupling::PointStates::checked);
+          macro::check_quasistatic<dim.value>(p, *material, comm);
+        };
+        if (p.dimension == 2)
+          set_up(std::integral_constant<int, 2>{});
+        else
+          set_up(std::integral_constant<int, 3>{});
         if (root)
           std::printf("%s: ok (%dD, material %s)\n", path, p.dimension, p.material.model.c_str());
         return true;
@@ -102,7 +112,7 @@ int main(int argc, char **argv)
     {
       bool all_ok = argc > 2;
       for (int k = 2; k < argc; ++k)
-        all_ok = check(argv[k], root) && all_ok;
+        all_ok = check(argv[k], comm, root) && all_ok;
       if (argc == 2 && root)
         std::fprintf(stderr, "usage: fe2dem --check A.prm [B.prm ...]\n");
       return argc == 2 ? 2 : all_ok ? 0 : 1;

@@ -4,6 +4,7 @@
 #include <deal.II/base/parameter_handler.h>
 #include <deal.II/base/utilities.h>
 
+#include <cmath>
 #include <sstream>
 
 namespace fe2dem::macro
@@ -21,14 +22,18 @@ namespace fe2dem::macro
       std::vector<double> v;
       for (const auto &s : items)
         {
+          double x = 0;
           try
             {
-              v.push_back(dealii::Utilities::string_to_double(s));
+              x = dealii::Utilities::string_to_double(s);
             }
           catch (...)
             {
               throw InputError("'" + parameter + "': '" + s + "' is not a number");
             }
+          if (!std::isfinite(x))
+            throw InputError("'" + parameter + "': '" + s + "' is not a finite number");
+          v.push_back(x);
         }
       if (v.size() < n)
         {

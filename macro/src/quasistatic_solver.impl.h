@@ -47,6 +47,7 @@
 #include <iomanip>
 #include <memory>
 #include <numeric>
+#include <optional>
 #include <sstream>
 #include <unordered_map>
 
@@ -96,6 +97,8 @@ namespace fe2dem::macro
             {
               throw InputError("Boundary conditions/function constants: the value of '" + name + "' is not a number");
             }
+          if (!std::isfinite(c[name]))
+            throw InputError("Boundary conditions/function constants: the value of '" + name + "' is not finite");
         }
       return c;
     }
@@ -175,6 +178,9 @@ namespace fe2dem::macro
     public:
       QuasistaticSolver(const Parameters &p, coupling::MaterialEvaluator<dim> &material, MPI_Comm comm);
       RunSummary run(const Restart &restart);
+      /// --check: the set-up of a run (mesh, boundary ids, functions, material points), and every
+      /// function evaluated at the start and the end time; throws InputError for what a run refuses.
+      void       check();
       void       silence_timer() { timer.disable_output(); }
 
     private:

@@ -4,4 +4,5 @@ namespace fe2dem::macro
 {
   template RunSummary run_quasistatic<2>(const Parameters &, coupling::MaterialEvaluator<2> &, MPI_Comm,
                                                 const Restart &);
+  template void check_quasistatic<2>(const Parameters &, coupling::MaterialEvaluator<2> &, MPI_Comm);
 }

@@ -150,6 +150,80 @@ namespace fe2dem::macro
     }
   } // namespace internal
 
+  namespace internal
+  {
+    template <int dim>
+    void QuasistaticSolver<dim>::check()
+    {
+      make_grid();
+      setup_system();
+      const auto finite_at = [&](FunctionParser<dim> &f, double time, const Point<dim> &x, const std::string &what) {
+        f.set_time(time);
+        Vector<double> values(f.n_components);
+        f.vector_value(x, values);
+        for (unsigned int c = 0; c < values.size(); ++c)
+          if (!std::isfinite(values[c]))
+            throw InputError(what + ": component " + std::to_string(c + 1) + " is " + std::to_string(values[c]) +
+                             " at t = " + Utilities::to_string(time) + ", x = (" + Utilities::to_string(x[0]) + ", ...)");
+      };
+      // where each function is evaluated: the centre of a face of its boundary that this rank owns (none
+      // on this rank: not evaluated here), the point of a point displacement, a cell centre for the exact field
+      const auto on_boundary = [&](int id) -> std::optional<Point<dim>> {
+        for (const auto &cell : triangulation.active_cell_iterators())
+          if (cell->is_locally_owned())
+            for (const auto &face : cell->face_iterators())
+              if (face->at_boundary() && face->boundary_id() == id)
+                return face->center();
+        return std::nullopt;
+      };
+      std::optional<Point<dim>> inside;
+      for (const auto &cell : triangulation.active_cell_iterators())
+        if (cell->is_locally_owned())
+          {
+            inside = cell->center();
+            break;
+          }
+      std::string failure; // this rank's first, then the lowest rank's on every rank
+      try
+        {
+      for (const double time : {0.0, prm.time.end_time})
+        {
+          for (auto &d : dirichlet)
+            if (const auto x = d.at_point ? std::optional<Point<dim>>(d.point) : on_boundary(d.id))
+              finite_at(*d.function, time, *x, "Boundary conditions (boundary id " + std::to_string(d.id) + ")/function");
+          for (auto &n : neumann)
+            if (const auto x = on_boundary(n.id))
+              finite_at(*n.function, time, *x, "Boundary conditions (boundary id " + std::to_string(n.id) + ")/function");
+          if (exact && inside)
+            finite_at(*exact, time, *inside, "Verification/exact displacement");
+        }
+        }
+      catch (const std::exception &e)
+        {
+          failure = e.what();
+        }
+      for (const auto &f : Utilities::MPI::all_gather(comm, failure))
+        if (!f.empty())
+          throw InputError(f);
+    }
+  } // namespace internal
+
+  template <int dim>
+  void check_quasistatic(const Parameters &parameters, coupling::MaterialEvaluator<dim> &material, MPI_Comm communicator)
+  {
+    auto solver = std::make_unique<internal::QuasistaticSolver<dim>>(parameters, material, communicator);
+    solver->silence_timer();
+    try
+      {
+        solver->check();
+      }
+    catch (...)
+      {
+        solver.reset(); // inside the handler: the timer's destructor sees no exception in flight
+        throw;
+      }
+  }
+
   template <int dim>
   RunSummary run_quasistatic(const Parameters &parameters, coupling::MaterialEvaluator<dim> &material, MPI_Comm communicator,
                              const Restart &restart)

@@ -26,6 +26,28 @@ out=$("$exe" --check "$prm_dir/macro/kirsch_2d.prm" "$work/probe_typo.prm" 2>&1)
 [ $rc -eq 1 ] || fail "--check of a typo: exit code $rc"
 echo "$out" | grep -q "probe sise" || fail "--check: typo not named: $out"
 echo "$out" | grep -q "kirsch_2d.prm: ok" || fail "--check: the good file not reported: $out"
+# --check refuses what a run refuses before its first step (issue 28, 1): each line is a sed script
+# on biaxial_2d_small.prm (or plate_hole_plastic_2d.prm after a '|') and what the message must name
+B="$prm_dir/fe2/biaxial_2d_small.prm"; P="$prm_dir/macro/plate_hole_plastic_2d.prm"
+while IFS='|' read -r file script expected; do
+  sed "$script" "${!file}" > "$work/hostile.prm"
+  out=$("$exe" --check "$work/hostile.prm" 2>&1); rc=$?
+  [ $rc -eq 1 ] || fail "--check passed '$script': exit code $rc: $out"
+  echo "$out" | grep -qF "$expected" || fail "--check '$script': '$expected' not in: $out"
+done <<'CASES'
+B|s/time step = 4.5e-6/time step = 7e-6/|parameter 'time step' = 7e-06 s is above the critical time step estimate
+P|s/set Young's modulus   = 1e9/set Young's modulus = -1e9/|invalid value -1e+09 for parameter 'Young's modulus'
+P|s/set Poisson's ratio .*/set Poisson's ratio = 1e7/|'Poisson's ratio': allowed in (-1, 0.5)
+B|s/set function    = -0.003\*t/set function = 1e6*t*(/|Boundary conditions (boundary id 3)/function: cannot evaluate
+B|s/set function    = -0.003\*t/set function = garbage/|Boundary conditions (boundary id 3)/function: cannot evaluate
+B|s/set function    = 1e5$/set function = 1e+05 m/|Boundary conditions (boundary id 0)/function: cannot evaluate
+B|s/set function    = 1e5$/set function = 1e5\/(1-t)/|Boundary conditions (boundary id 0)/function: component 1 is inf at t = 1
+B|s/set boundary id = 3/set boundary id = 7/|the mesh has no boundary with this id (it has 0, 1, 2, 3)
+B|s/set point       = 0, 0/set point = -inf, 0/|'Boundary conditions/Boundary 5/point': '-inf' is not a finite number
+B|s/set point       = 0, 0/set point = µ, 0/|'µ' is not a number
+B|s/set components  = x/set components = 1, 2/|'1' is not a component of a 2D displacement
+B|s/subsection Boundary conditions/subsection Boundary conditions\n  set function constants = p0=1e+05 m/|the value of 'p0' is not a number
+CASES
 
 out=$(run1 "$work/missing.prm" 2>&1); rc=$?
 [ $rc -eq 1 ] || fail "missing file: exit code $rc"

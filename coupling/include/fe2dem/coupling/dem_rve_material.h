@@ -91,7 +91,7 @@ namespace fe2dem::coupling
   /// Prepares the packings of the prm (all ranks prepare the same ones, deterministically) and
   /// returns the pool. Throws base::InputError for bad input.
   template <int dim>
-  /// With PointStates::from_checkpoint (a restart) the points start from uncompacted gases (no
+  /// With PointStates::from_checkpoint (a restart) or checked (--check) the points start from uncompacted gases (no
   /// preparation work) that the checkpoint overwrites.
   std::unique_ptr<MaterialEvaluator<dim>> make_dem_rve_material(const DemRveParameters &parameters, MPI_Comm comm,
                                                                 PointStates states = PointStates::prepared);

@@ -35,7 +35,8 @@ namespace fe2dem::coupling
   enum class PointStates
   {
     prepared,
-    from_checkpoint
+    from_checkpoint,
+    checked ///< fe2dem --check: set up as a run would, DEM packings generated but not compacted
   };
 
   inline std::string point_name(const MaterialPointId &id)

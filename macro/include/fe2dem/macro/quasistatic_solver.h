@@ -66,4 +66,12 @@ namespace fe2dem::macro
   template <int dim>
   RunSummary run_quasistatic(const Parameters &parameters, coupling::MaterialEvaluator<dim> &material,
                              MPI_Comm communicator, const Restart &restart = {});
+
+  /// fe2dem --check: everything a run validates before its first step (collective): the mesh and its
+  /// boundary ids, the functions parsed and evaluated at t = 0 and the end time (finite), the material
+  /// points set up (a material created with PointStates::checked: DEM packings generated, their critical
+  /// time steps checked, not compacted). Throws base::InputError naming the cause.
+  template <int dim>
+  void check_quasistatic(const Parameters &parameters, coupling::MaterialEvaluator<dim> &material,
+                         MPI_Comm communicator);
 } // namespace fe2dem::macro
