@@ -365,7 +365,7 @@ namespace
       for (int b = a; b < dim; ++b)
         csv << ",sigma_" << "xyz"[a] << "xyz"[b];
     csv << ",p,q,ev,Z,Zm,packing_fraction,unbalanced,kinetic_energy,kinetic_to_elastic,inertial_number,"
-           "sliding_fraction,volume_ratio\n";
+           "sliding_fraction,volume_ratio,unbalanced_torque\n";
     double d_mean = 0.0; // mean diameter, for the inertial number
     for (double r : rve.particles().radius)
       d_mean += 2.0 * r / rve.n_particles();
@@ -390,10 +390,11 @@ namespace
       const double   inertial =
         d.pressure > 0 ? rate * d_mean * std::sqrt(rve.integration_parameters().density / d.pressure) : 0.0;
       const double elastic = rve.elastic_energy();
-      std::snprintf(buf, sizeof buf, ",%.5f,%.5f,%.6f,%.4e,%.4e,%.4e,%.4e,%.4f,%.8f", d.coordination,
+      std::snprintf(buf, sizeof buf, ",%.5f,%.5f,%.6f,%.4e,%.4e,%.4e,%.4e,%.4f,%.8f,%.4e", d.coordination,
                     d.mechanical_coordination, d.packing_fraction, d.unbalanced_force_ratio, d.kinetic_energy,
                     elastic > 0 ? d.kinetic_energy / elastic : 0.0, inertial,
-                    d.n_contacts ? double(d.n_sliding) / d.n_contacts : 0.0, rve.cell().deformation().determinant());
+                    d.n_contacts ? double(d.n_sliding) / d.n_contacts : 0.0, rve.cell().deformation().determinant(),
+                    d.unbalanced_torque_ratio);
       csv << buf << '\n';
       return d;
     };

@@ -1080,13 +1080,15 @@ namespace fe2dem::micro
     d.n_sliding    = n_sliding_;
     d.coordination = 2.0 * d.n_contacts / p_.size();
     std::size_t n0 = 0, n1 = 0;
-    double      solid = 0.0, net = 0.0;
+    double      solid = 0.0, net = 0.0, net_torque = 0.0, radii = 0.0;
     for (std::size_t i = 0; i < p_.size(); ++i)
       {
         n0 += count[i] == 0;
         n1 += count[i] == 1;
         solid += Particles<dim>::volume(p_.radius[i], integration_.thickness);
         net += p_.force[i].norm();
+        net_torque += std::sqrt(squared_norm(p_.torque[i]));
+        radii += p_.radius[i];
       }
     const double denominator = static_cast<double>(p_.size() - n0 - n1);
     d.mechanical_coordination = denominator > 0 ? (2.0 * d.n_contacts - n1) / denominator : 0.0;
@@ -1096,6 +1098,9 @@ namespace fe2dem::micro
     d.packing_fraction        = solid / volume;
     d.unbalanced_force_ratio =
       (d.n_contacts > 0 && sum_fn > 0) ? (net / p_.size()) / (sum_fn / d.n_contacts) : 0.0;
+    d.unbalanced_torque_ratio = (d.n_contacts > 0 && sum_fn > 0)
+                                  ? (net_torque / p_.size()) / (sum_fn / d.n_contacts * radii / p_.size())
+                                  : 0.0;
     d.kinetic_energy = kinetic_energy();
     return d;
   }

@@ -240,7 +240,8 @@ namespace fe2dem::micro
           {
             const auto d = system.diagnostics();
             if (std::abs(d.pressure - prm.target_pressure) < prm.pressure_tolerance * prm.target_pressure &&
-                d.unbalanced_force_ratio < prm.unbalanced_tolerance && d.n_contacts > 0 &&
+                d.unbalanced_force_ratio < prm.unbalanced_tolerance &&
+                d.unbalanced_torque_ratio < prm.unbalanced_tolerance && d.n_contacts > 0 &&
                 d.kinetic_energy < prm.kinetic_ratio_tolerance * system.elastic_energy())
               {
                 report.converged = true;
@@ -271,8 +272,9 @@ namespace fe2dem::micro
           {
             system.compute_forces(); // the next step reuses this force pass
             const auto d = system.diagnostics();
-            // at rest: forces balanced, no kinetic energy, and no dashpot force left in the contacts
-            if (d.unbalanced_force_ratio < unbalanced_tolerance && d.viscous_stress_ratio < unbalanced_tolerance &&
+            // at rest: forces and torques balanced, no kinetic energy, and no dashpot force left in the contacts
+            if (d.unbalanced_force_ratio < unbalanced_tolerance && d.unbalanced_torque_ratio < unbalanced_tolerance &&
+                d.viscous_stress_ratio < unbalanced_tolerance &&
                 (kinetic_ratio_tolerance == HUGE_VAL ||
                  d.kinetic_energy <= kinetic_ratio_tolerance * system.elastic_energy()))
               {

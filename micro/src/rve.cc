@@ -98,7 +98,8 @@ namespace fe2dem::micro
         if (response.status == RveStatus::step_cap_reached)
           response.message = "relaxation cap of " + std::to_string(parameters_.max_relaxation_steps) +
                              " steps reached (unbalanced force ratio " +
-                             std::to_string(response.diagnostics.unbalanced_force_ratio) + ")";
+                             std::to_string(response.diagnostics.unbalanced_force_ratio) + ", torque ratio " +
+                             std::to_string(response.diagnostics.unbalanced_torque_ratio) + ")";
       }
     catch (const std::exception &e) // SimulationError, or a cell too thin for the strain
       {

@@ -397,3 +397,41 @@ TEST(Rve, ARandomPackingAnswersTheSameWhateverTheDampingRatio)
   EXPECT_LT((answers[1] - answers[0]).norm(), 5 * rp.unbalanced_tolerance * p)
     << answers[0] << "\n vs\n" << answers[1];
 }
+
+TEST(Relaxation, TorquesCountInTheQuasiStaticCriteria)
+{
+  // Every disk of the hexagonal lattice turned by the same angle theta: each tangential spring holds
+  // r (theta_i + theta_j) = 2 r theta, a disk's six tangential forces cancel (their directions sum to
+  // zero) while their torques add to 12 k_t r^2 theta, and the stress gets an antisymmetric part
+  // (sum t (x) n = 3 R_90). The forces balance exactly, the torques do not: the relaxation has to turn
+  // the disks back, which the unbalanced-force ratio alone never asks for (issue 25, 2).
+  const double r = 1e-3, L = 2 * r * (1 - 1e-3), t = 2e-3;
+  const auto   p = hexagonal_8(r, L);
+  LinearSpringDashpot::Parameters law;
+  law.kn = 1e6, law.kt = 0.5e6, law.friction = 0.5;
+  DemSystem<2, LinearSpringDashpot> lattice(p.cell, p.x, p.radius, law, integration(1e-6, t));
+  lattice.set_local_damping(0.3);
+  for (int k = 0; k < 20; ++k)
+    {
+      for (auto &w : lattice.particles().omega)
+        w = 2.0; // rad/s: 4e-5 rad in 20 steps, far below sliding (mu f_n / k_t = 2 r 4e-3)
+      lattice.step(p.cell.matrix());
+    }
+  lattice.zero_velocities();
+  lattice.compute_forces();
+  const auto spun = lattice.diagnostics();
+  EXPECT_LT(spun.unbalanced_force_ratio, 1e-12);
+  EXPECT_GT(spun.unbalanced_torque_ratio, 1e-2);
+  EXPECT_GT(std::abs(spun.stress(0, 1) - spun.stress(1, 0)), 1e-2 * spun.pressure);
+  const auto report = relax(lattice, 1e-3, 200000);
+  EXPECT_TRUE(report.converged);
+  EXPECT_GT(report.steps, 0u);
+  lattice.compute_forces();
+  const auto rested = lattice.diagnostics();
+  EXPECT_LT(rested.unbalanced_torque_ratio, 1e-3);
+  EXPECT_LT(std::abs(rested.stress(0, 1) - rested.stress(1, 0)), 1e-3 * spun.pressure);
+  std::printf("spun lattice: torque ratio %.3g, antisymmetric stress %.3g of p; relaxed in %lu steps: %.3g, %.3g\n",
+              spun.unbalanced_torque_ratio, std::abs(spun.stress(0, 1) - spun.stress(1, 0)) / spun.pressure,
+              report.steps, rested.unbalanced_torque_ratio,
+              std::abs(rested.stress(0, 1) - rested.stress(1, 0)) / spun.pressure);
+}

@@ -57,6 +57,8 @@ namespace fe2dem::micro
     std::size_t n_network           = 0; ///< Np - N0 - N1: particles with two contacts or more
     double      packing_fraction    = 0;
     double      unbalanced_force_ratio = 0; ///< mean |net force| / mean |contact force|
+    /// mean |net torque| / (mean |contact force| mean radius): the rotational part of the balance (issue 25, 2)
+    double      unbalanced_torque_ratio = 0;
     double      kinetic_energy      = 0;
     double      max_overlap_ratio   = 0; ///< max overlap / r_eff
   };

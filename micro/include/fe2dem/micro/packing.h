@@ -93,7 +93,7 @@ namespace fe2dem::micro
 
   /// Isotropic compaction of the periodic cell to the target pressure by the servo of mixed_loading.h
   /// (every normal stress controlled, no shear); stops when the pressure is within tolerance and the
-  /// unbalanced-force ratio and the kinetic-to-elastic energy ratio are below their tolerances.
+  /// unbalanced-force and -torque ratios and the kinetic-to-elastic energy ratio are below their tolerances.
   template <int dim, class Law>
   CompactionReport compress_isotropic(DemSystem<dim, Law> &system, const CompactionParameters &parameters);
 
@@ -103,7 +103,7 @@ namespace fe2dem::micro
     bool          converged = false;
   };
 
-  /// Runs at a fixed cell until the unbalanced-force ratio and the dashpots' share of the contact
+  /// Runs at a fixed cell until the unbalanced-force and -torque ratios and the dashpots' share of the contact
   /// stress (Diagnostics::viscous_stress_ratio) are below unbalanced_tolerance and the kinetic energy
   /// below kinetic_ratio_tolerance times the elastic energy (checked every check_every steps, first
   /// before any step), or max_steps.
