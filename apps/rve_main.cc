@@ -369,19 +369,21 @@ namespace
     double d_mean = 0.0; // mean diameter, for the inertial number
     for (double r : rve.particles().radius)
       d_mean += 2.0 * r / rve.n_particles();
+    std::vector<std::string> columns; // of rve.csv's header
     auto row = [&](unsigned long step) {
       const auto     d = rve.diagnostics();
       const Mat<dim> eps = strain_of<dim>(rve.cell().deformation(), rp.rve_parameters.exponential_map);
       char           buf[256];
-      csv << step << ',' << rve.time();
+      std::ostringstream line; // checked before it joins rve.csv
+      line << step << ',' << rve.time();
       for (int a = 0; a < dim; ++a)
         for (int b = a; b < dim; ++b)
-          std::snprintf(buf, sizeof buf, ",%.8e", eps(a, b)), csv << buf;
+          std::snprintf(buf, sizeof buf, ",%.8e", eps(a, b)), line << buf;
       for (int a = 0; a < dim; ++a)
         for (int b = a; b < dim; ++b)
-          std::snprintf(buf, sizeof buf, ",%.8e", 0.5 * (d.stress(a, b) + d.stress(b, a))), csv << buf;
+          std::snprintf(buf, sizeof buf, ",%.8e", 0.5 * (d.stress(a, b) + d.stress(b, a))), line << buf;
       std::snprintf(buf, sizeof buf, ",%.8e,%.8e,%.8e", d.pressure, deviatoric_q<dim>(d.stress), eps.trace());
-      csv << buf;
+      line << buf;
       // inertial number I = gamma_dot d sqrt(rho / p) (GDR MiDi, Eur. Phys. J. E 14 (2004) 341), with
       // gamma_dot = sqrt(2 D':D') the deviatoric strain rate of the cell
       const Mat<dim> D     = 0.5 * (rve.velocity_gradient() + rve.velocity_gradient().transpose());
@@ -395,7 +397,25 @@ namespace
                     elastic > 0 ? d.kinetic_energy / elastic : 0.0, inertial,
                     d.n_contacts ? double(d.n_sliding) / d.n_contacts : 0.0, rve.cell().deformation().determinant(),
                     d.unbalanced_torque_ratio);
-      csv << buf << '\n';
+      line << buf;
+      // no non-finite number is written as a result (issue 28, 2): the run stops, rve.csv ends before it
+      if (columns.empty())
+        {
+          const std::string text = csv.str(), header = text.substr(text.rfind("\nstep,") + 1);
+          std::istringstream names(header.substr(0, header.find('\n')));
+          for (std::string name; std::getline(names, name, ',');)
+            columns.push_back(name);
+        }
+      std::istringstream fields(line.str());
+      std::string        field;
+      for (std::size_t k = 0; k < columns.size() && std::getline(fields, field, ','); ++k)
+        if (const std::string &name = columns[k]; !std::isfinite(std::strtod(field.c_str(), nullptr)))
+          {
+            write_file_atomically(rp.output + "/rve.csv", csv.str());
+            throw SimulationError("step " + std::to_string(step) + ": " + name + " = " + field +
+                                  " is not finite (the run is stopped; rve.csv ends at the step before)");
+          }
+      csv << line.str() << '\n';
       return d;
     };
 

@@ -71,6 +71,13 @@ namespace fe2dem::micro
             << " s); reduce the time step or the contact stiffness, or raise the density";
         throw InputError(msg.str());
       }
+    if (time_step < 1e-6 * critical) // a unit typo, not a study: a million steps where one would do
+      {
+        std::ostringstream msg;
+        msg << "parameter 'time step' = " << time_step << " s is below 1e-6 times the critical time step estimate "
+            << critical << " s: a run would take a million times the steps it needs (a unit typo?)";
+        throw InputError(msg.str());
+      }
   }
 
   template <int dim, class Law>

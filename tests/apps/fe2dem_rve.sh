@@ -53,6 +53,12 @@ out=$("$exe" "$work/rate.prm" 2>&1); rc=$?
 [ $rc -eq 1 ] || fail "zero strain rate: exit code $rc"
 echo "$out" | grep -q "'strain rate'" || fail "zero strain rate not named: $out"
 
+# a time step far below the critical one (a unit typo: 1e-300 made p = 1.5e295 Pa, q = inf) is refused
+sed 's/set time step = 4.5e-6/set time step = 1e-300/' "$prm_dir/biaxial_2d.prm" > "$work/tiny.prm"
+out=$("$exe" "$work/tiny.prm" 2>&1); rc=$?
+[ $rc -eq 1 ] && echo "$out" | grep -q "parameter 'time step' = 1e-300 s is below 1e-6 times the critical time step" ||
+  fail "a time step of 1e-300: exit code $rc: $out"
+
 # an empty file sets none of the entries that define a case (issue 28, 3)
 : > "$work/empty.prm"
 out=$("$exe" "$work/empty.prm" 2>&1); rc=$?
