@@ -125,8 +125,9 @@ namespace fe2dem::micro
     if (!(count >= 1) || count != std::floor(count))
       reject(path, line, "the particle count must be a positive integer");
     const std::size_t     n = static_cast<std::size_t>(count);
-    std::vector<unsigned> line_of(n);
+    std::vector<unsigned> line_of; // grown with the lines read: the count is a claim until they are there
     for (std::size_t i = 0; i < n; ++i)
+      try
       {
         if (!next_line(in, line, w))
           reject(path, line, "file ends after " + std::to_string(i) + " of " + std::to_string(n) + " particles");
@@ -145,7 +146,14 @@ namespace fe2dem::micro
             reject(path, line, "particle outside the cell (reduced coordinate " + std::to_string(s[d]) + ")");
         p.x.push_back(x);
         p.radius.push_back(r);
-        line_of[i] = line;
+        line_of.push_back(line);
+      }
+      catch (const std::bad_alloc &)
+      {
+        // a DEM system holds of the order of 1 kB a particle (its arrays, Verlet rows and histories)
+        reject(path, line, "out of memory after " + std::to_string(i) + " of the " + std::to_string(n) +
+                             " particles announced (a DEM system needs of the order of 1 kB a particle, " +
+                             std::to_string(n / 1000000) + " GB for these)");
       }
     if (next_line(in, line, w))
       reject(path, line, "more lines than the " + std::to_string(n) + " particles announced");

@@ -89,6 +89,9 @@ TEST(PackingFile, RejectionsNameTheLineAndTheReason)
             std::string::npos);
   EXPECT_NE(rejection(header + "particles 3\n0.005 0.005 0.005 0.001\n").find("file ends after 1 of 3"),
             std::string::npos);
+  // a count of 1e15 is a claim, not an allocation (it was std::bad_alloc; issue 28, 8)
+  EXPECT_NE(rejection(header + "particles 1e15\n0.005 0.005 0.005 0.001\n").find("file ends after 1 of 1000000000000000"),
+            std::string::npos);
   EXPECT_EQ(rejection(header + "particles 2\n0.005 0.005 0.005 0.001\n0.00701 0.005 0.005 0.001\n"), "accepted");
   EXPECT_NE(rejection("fe2dem packing 1\ndim 3\ncell\n0.01 0 0\n0 0.01 0\n0 0 -0.01\n").find(":6: periodic cell"),
             std::string::npos);
