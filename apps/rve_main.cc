@@ -28,6 +28,7 @@
 #include <sstream>
 
 using namespace fe2dem::micro;
+using fe2dem::base::round_trip;
 using dealii::ParameterHandler;
 namespace Patterns = dealii::Patterns;
 
@@ -373,17 +374,16 @@ namespace
     auto row = [&](unsigned long step) {
       const auto     d = rve.diagnostics();
       const Mat<dim> eps = strain_of<dim>(rve.cell().deformation(), rp.rve_parameters.exponential_map);
-      char           buf[256];
       std::ostringstream line; // checked before it joins rve.csv
-      line << step << ',' << rve.time();
+      line << step << ',' << round_trip(rve.time()); // every number in the fewest digits that read back to it
       for (int a = 0; a < dim; ++a)
         for (int b = a; b < dim; ++b)
-          std::snprintf(buf, sizeof buf, ",%.8e", eps(a, b)), line << buf;
+          line << ',' << round_trip(eps(a, b));
       for (int a = 0; a < dim; ++a)
         for (int b = a; b < dim; ++b)
-          std::snprintf(buf, sizeof buf, ",%.8e", 0.5 * (d.stress(a, b) + d.stress(b, a))), line << buf;
-      std::snprintf(buf, sizeof buf, ",%.8e,%.8e,%.8e", d.pressure, deviatoric_q<dim>(d.stress), eps.trace());
-      line << buf;
+          line << ',' << round_trip(0.5 * (d.stress(a, b) + d.stress(b, a)));
+      line << ',' << round_trip(d.pressure) << ',' << round_trip(deviatoric_q<dim>(d.stress)) << ','
+           << round_trip(eps.trace());
       // inertial number I = gamma_dot d sqrt(rho / p) (GDR MiDi, Eur. Phys. J. E 14 (2004) 341), with
       // gamma_dot = sqrt(2 D':D') the deviatoric strain rate of the cell
       const Mat<dim> D     = 0.5 * (rve.velocity_gradient() + rve.velocity_gradient().transpose());
@@ -392,12 +392,11 @@ namespace
       const double   inertial =
         d.pressure > 0 ? rate * d_mean * std::sqrt(rve.integration_parameters().density / d.pressure) : 0.0;
       const double elastic = rve.elastic_energy();
-      std::snprintf(buf, sizeof buf, ",%.5f,%.5f,%.6f,%.4e,%.4e,%.4e,%.4e,%.4f,%.8f,%.4e", d.coordination,
-                    d.mechanical_coordination, d.packing_fraction, d.unbalanced_force_ratio, d.kinetic_energy,
-                    elastic > 0 ? d.kinetic_energy / elastic : 0.0, inertial,
-                    d.n_contacts ? double(d.n_sliding) / d.n_contacts : 0.0, rve.cell().deformation().determinant(),
-                    d.unbalanced_torque_ratio);
-      line << buf;
+      for (const double v : {d.coordination, d.mechanical_coordination, d.packing_fraction, d.unbalanced_force_ratio,
+                             d.kinetic_energy, elastic > 0 ? d.kinetic_energy / elastic : 0.0, inertial,
+                             d.n_contacts ? double(d.n_sliding) / d.n_contacts : 0.0,
+                             rve.cell().deformation().determinant(), d.unbalanced_torque_ratio})
+        line << ',' << round_trip(v);
       // no non-finite number is written as a result (issue 28, 2): the run stops, rve.csv ends before it
       if (columns.empty())
         {

@@ -11,7 +11,8 @@ add_executable(fe2dem-test-micro
   micro/test_critical_state.cc
   micro/test_rve.cc
   micro/test_strain_path.cc
-  micro/test_network_tangent.cc)
+  micro/test_network_tangent.cc
+  micro/test_round_trip.cc)
 target_link_libraries(fe2dem-test-micro PRIVATE fe2dem_micro fe2dem_micro_state GTest::gtest GTest::gtest_main)
 gtest_discover_tests(fe2dem-test-micro DISCOVERY_MODE PRE_TEST)
 

@@ -26,4 +26,6 @@ namespace fe2dem::base
       }
     return buffer;
   }
+
+  std::ostream &operator<<(std::ostream &os, RoundTrip r) { return os << round_trip_string(r.x); }
 } // namespace fe2dem::base

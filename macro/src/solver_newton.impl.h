@@ -97,8 +97,10 @@ namespace fe2dem::macro
       problem.log_iteration        = [&](const NewtonIteration &i) {
         const double relative = i.reference > 0 ? i.residual / i.reference : 0.0;
         std::ostringstream row;
-        row << std::setprecision(10) << record.step << ',' << record.cutbacks << ',' << i.iteration << ',' << i.residual
-            << ',' << relative << ',' << i.correction_norm << ',' << i.alpha << ',' << i.not_converged;
+        using base::round_trip;
+        row << record.step << ',' << record.cutbacks << ',' << i.iteration << ',' << round_trip(i.residual) << ','
+            << round_trip(relative) << ',' << round_trip(i.correction_norm) << ',' << round_trip(i.alpha) << ','
+            << i.not_converged;
         newton_rows.push_back(row.str());
         if (prm.output.print_newton)
           pcout << "    newton " << std::setw(2) << i.iteration << ": |R| = " << std::scientific << std::setprecision(3)

@@ -42,33 +42,35 @@ namespace fe2dem::macro
           ids.push_back(d.id);
       std::ostringstream row, header;
       header << "step,time,load_factor,newton_iterations,residual,cutbacks";
-      row << std::setprecision(12) << record.step << ',' << record.time << ',' << record.time / prm.time.end_time << ','
-          << record.iterations << ',' << (record.residuals.empty() ? 0.0 : record.residuals.back()) << ',' << record.cutbacks;
+      using base::round_trip; // every number in the fewest digits that read back to it
+      row << record.step << ',' << round_trip(record.time) << ',' << round_trip(record.time / prm.time.end_time) << ','
+          << record.iterations << ',' << round_trip(record.residuals.empty() ? 0.0 : record.residuals.back()) << ','
+          << record.cutbacks;
       for (int id : ids)
         {
           const auto r = reactions_of(id);
           for (unsigned int c = 0; c < dim; ++c)
             {
               header << ",reaction_" << id << '_' << axis_name(c);
-              row << ',' << r[c];
+              row << ',' << round_trip(r[c]);
             }
         }
       for (const auto &[i, j] : symmetric_components<dim>())
         {
           header << ",stress_" << axis_name(i) << axis_name(j);
-          row << ',' << average_stress[coupling::index2<dim>(i, j)];
+          row << ',' << round_trip(average_stress[coupling::index2<dim>(i, j)]);
         }
       for (const auto &[i, j] : symmetric_components<dim>())
         {
           header << ",strain_" << axis_name(i) << axis_name(j);
-          row << ',' << average_strain[coupling::index2<dim>(i, j)];
+          row << ',' << round_trip(average_strain[coupling::index2<dim>(i, j)]);
         }
       if (exact)
         {
           const double l2 = distance_to_exact(u, record.time, VectorTools::L2_norm);
           const double h1 = distance_to_exact(u, record.time, VectorTools::H1_seminorm);
           header << ",error_l2,error_h1";
-          row << ',' << l2 << ',' << h1;
+          row << ',' << round_trip(l2) << ',' << round_trip(h1);
         }
       // Volume averages of the material's diagnostics (committed states).
       {
@@ -86,17 +88,17 @@ namespace fe2dem::macro
         for (std::size_t f = 0; f < names.size(); ++f)
           {
             header << ",mean_" << names[f];
-            row << ',' << (sums.back() > 0 ? sums[f] / sums.back() : 0.0);
+            row << ',' << round_trip(sums.back() > 0 ? sums[f] / sums.back() : 0.0);
           }
       }
       last_statistics = material.step_statistics();
       for (const auto &[name, value] : last_statistics)
         {
           header << ',' << name;
-          row << ',' << value;
+          row << ',' << round_trip(value);
         }
       header << ",wall_time";
-      row << ',' << wall_time;
+      row << ',' << round_trip(wall_time);
       history_header = header.str();
       history_rows.push_back(row.str());
       write_history_files();

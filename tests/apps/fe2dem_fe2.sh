@@ -64,8 +64,9 @@ for a, b in zip(rve[1:], fe2[1:]):
         worst = max(worst, abs(float(a["sigma_" + c]) - float(b["stress_" + c])) / scale)
     assert abs(float(a["eps_xx"]) - float(b["strain_xx"])) < 1e-12
     assert float(b["points_not_converged"]) >= 0 and float(b["dem_steps"]) > 0
-# The macro strain reaches the RVEs through FE gradients (round-off); the DEM path is otherwise the same.
-assert worst < 1e-6, worst
+# The macro strain reaches the RVEs through FE gradients (round-off); the DEM path is otherwise the same
+# (2e-11 to 7e-11 measured, visible since the CSVs hold round-trip digits).
+assert worst < 1e-9, worst
 print(sys.argv[3], "relative stress difference to fe2dem-rve:", worst)
 PY
 done
@@ -114,7 +115,10 @@ for a, b in zip(whole[2:], replay):
     for c in ("xx", "xy", "yy"):
         assert abs(float(a["eps_" + c]) - float(b["eps_" + c])) < 1e-12, (c, a["eps_" + c], b["eps_" + c])
         worst = max(worst, abs(float(a["sigma_" + c]) - float(b["sigma_" + c])) / scale)
-assert worst < 1e-6, worst
+        # rve.csv holds round-trip digits (issue 27, 4): the stresses read back bitwise the same
+        assert a["sigma_" + c] == b["sigma_" + c] and float(a["sigma_" + c]).hex() == float(b["sigma_" + c]).hex(), \
+            (c, a["sigma_" + c], b["sigma_" + c])
+assert worst == 0.0, worst
 print("fe2dem-rve from a checkpoint: relative stress difference to the uninterrupted path", worst)
 PY
 sed -i 's/  set material point = 0, 3/  set material point = 7, 0/' replay.prm

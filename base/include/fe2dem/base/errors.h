@@ -2,6 +2,7 @@
 // the parameter check that names the parameter, and values written so that they read back exactly.
 #pragma once
 
+#include <iosfwd>
 #include <stdexcept>
 #include <string>
 
@@ -24,6 +25,15 @@ namespace fe2dem::base
   /// Throws InputError naming the parameter, its value and what is allowed.
   void require(bool condition, const std::string &parameter, double value, const std::string &allowed);
 
-  /// x in the fewest of 15, 16 or 17 significant digits that read back as x (for messages naming values).
+  /// x in the fewest of 15, 16 or 17 significant digits that read back as x (for messages naming values,
+  /// and for every number a CSV output holds: issue 27, 4).
   std::string round_trip_string(double x);
+
+  /// `os << round_trip(x)` writes round_trip_string(x).
+  struct RoundTrip
+  {
+    double x;
+  };
+  inline RoundTrip round_trip(double x) { return {x}; }
+  std::ostream &operator<<(std::ostream &os, RoundTrip r);
 } // namespace fe2dem::base
