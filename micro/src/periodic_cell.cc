@@ -19,20 +19,27 @@ namespace fe2dem::micro
   template <int dim>
   void PeriodicCell<dim>::set_deformation(const Mat<dim> &F)
   {
-    F_     = F;
-    H_     = F * H0_;
-    volume_ = H_.determinant();
-    if (!(volume_ > 0.0) || !std::isfinite(volume_))
-      throw SimulationError("periodic cell collapsed or inverted (det H = " + std::to_string(volume_) + ")");
-    H_inv_ = H_.inverse();
+    F_ = F;
+    H_ = F * H0_;
+    derive_from_matrix();
+  }
+
+  template <int dim>
+  __attribute__((noinline)) void PeriodicCell<dim>::derive_from_matrix()
+  {
+    const double volume = H_.determinant();
+    if (!(volume > 0.0) || !std::isfinite(volume))
+      throw SimulationError("periodic cell collapsed or inverted (det H = " + std::to_string(volume) + ")");
+    volume_ = volume;
+    H_inv_  = H_.inverse();
   }
 
   template <int dim>
   void PeriodicCell<dim>::set_matrix(const Mat<dim> &H)
   {
-    set_deformation(H * H0_.inverse());
-    H_     = H; // keep the given matrix bit for bit
-    H_inv_ = H_.inverse();
+    F_ = H * H0_.inverse();
+    H_ = H; // the given matrix bit for bit, and what is derived from it as set_deformation derives it
+    derive_from_matrix();
   }
 
   template <int dim>

@@ -5,6 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <iostream>
+#include <random>
+
 using namespace fe2dem::micro;
 
 TEST(PeriodicCell, WidthsOfShearedSquare)
@@ -122,5 +125,35 @@ TEST(LinkedCells, RefusesACellThinnerThanTheCutoff)
   catch (const SimulationError &e)
     {
       EXPECT_NE(std::string(e.what()).find("too thin"), std::string::npos);
+    }
+}
+
+TEST(PeriodicCell, ARestoredCellHasTheVolumeItHadBitwise)
+{
+  // Cells moved along a prescribed path (H = F H0) or by their matrix (the servo's), restored from
+  // (H0, F, H) as states are loaded: the restore went through F' = H H0^-1 and took det(F' H0) for the
+  // volume, which is not det(F H0) in the last bits, so a moved RVE's packing fraction changed
+  // (fe2dem_restart.sh's rebalancing check, once history.csv held round-trip digits).
+  std::mt19937_64                        rng(5);
+  std::uniform_real_distribution<double> u(-0.2, 0.2);
+  for (int k = 0; k < 200; ++k)
+    {
+      Mat<3> H0, F;
+      H0 << 1 + u(rng), u(rng), u(rng), u(rng), 1 + u(rng), u(rng), u(rng), u(rng), 1 + u(rng);
+      F = Mat<3>::Identity();
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b)
+          F(a, b) += 0.01 * u(rng);
+      PeriodicCell<3> by_path(H0), by_matrix(H0);
+      by_path.set_deformation(F);
+      by_matrix.set_matrix(F * H0);
+      for (const auto *cell : {&by_path, &by_matrix})
+        {
+          PeriodicCell<3> restored(Mat<3>::Identity());
+          restored.restore(cell->reference_matrix(), cell->deformation(), cell->matrix());
+          ASSERT_EQ(restored.volume(), cell->volume()) << "cell " << k;
+          ASSERT_EQ(restored.matrix(), cell->matrix()) << "cell " << k;
+          ASSERT_EQ(restored.inverse(), cell->inverse()) << "cell " << k;
+        }
     }
 }

@@ -93,6 +93,9 @@ namespace fe2dem::micro
     void for_each_image_within(const Vec<dim> &ds, double cutoff, Visitor &&visit) const;
 
   private:
+    /// volume_ and H_inv_ from H_, by one piece of code for every way H_ is set, so that a restored
+    /// cell has them bitwise as they were (no inline copy contracts the arithmetic otherwise).
+    void derive_from_matrix();
     Mat<dim> H0_, F_, H_, H_inv_;
     double   volume_ = 1.0;
   };
