@@ -65,3 +65,8 @@ target_link_libraries(fe2dem-test-damage-checkpoint PRIVATE ${HDF5_LIBRARIES} MP
 add_test(NAME fe2dem.rank-errors
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/fe2dem_rank_errors.sh $<TARGET_FILE:fe2dem> ${MPIEXEC_EXECUTABLE}
                  ${CMAKE_SOURCE_DIR}/prm $<TARGET_FILE:fe2dem-test-damage-checkpoint>)
+
+# Hostile input fuzzed (issue 28): 240 mutations of the prm examples and of a packing file, fixed seed.
+add_test(NAME inputs.fuzz
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/fuzz_inputs.py $<TARGET_FILE:fe2dem>
+                 $<TARGET_FILE:fe2dem-rve> ${CMAKE_SOURCE_DIR}/prm ${CMAKE_CURRENT_BINARY_DIR}/fuzz-inputs 240)
