@@ -225,22 +225,27 @@ namespace fe2dem::coupling
       };
       if (p.initialisation == "one packing" || p.packing == "file")
         get(p.seed); // every rank prepares it now, so that bad input stops every rank at once
-      auto factory = [p, law, get, states](const MaterialPointId &id) {
-        std::uint64_t seed = p.seed;
-        if (p.packing == "generate" && p.initialisation == "ensemble")
-          seed = p.seed + 1000 * (mix(id.cell * 64 + id.q) % p.ensemble_size);
-        else if (p.packing == "generate" && p.initialisation == "per point")
-          {
-            // Used once: not cached, the point holds the only copy.
-            seed = p.seed + 1000 * (1 + mix(id.cell * 64 + id.q) % 1000000007ull);
-            return DemPoint<dim, Law>(prepare<dim, Law>(p, law, seed, states));
-          }
-        return DemPoint<dim, Law>(get(seed));
+      auto make_factory = [p, law, get](PointStates states) {
+        return [p, law, get, states](const MaterialPointId &id) {
+          std::uint64_t seed = p.seed;
+          if (p.packing == "generate" && p.initialisation == "ensemble")
+            seed = p.seed + 1000 * (mix(id.cell * 64 + id.q) % p.ensemble_size);
+          else if (p.packing == "generate" && p.initialisation == "per point")
+            {
+              // Used once: not cached, the point holds the only copy.
+              seed = p.seed + 1000 * (1 + mix(id.cell * 64 + id.q) % 1000000007ull);
+              return DemPoint<dim, Law>(prepare<dim, Law>(p, law, seed, states));
+            }
+          return DemPoint<dim, Law>(get(seed));
+        };
       };
       PoolParameters pool = p.pool;
       pool.work_name      = "dem_steps";
-      return std::make_unique<PointPool<dim, DemPoint<dim, Law>>>(comm, factory, pool,
-                                                                  "dem rve (" + std::string(Law::name) + ")");
+      auto points = std::make_unique<PointPool<dim, DemPoint<dim, Law>>>(comm, make_factory(states), pool,
+                                                                         "dem rve (" + std::string(Law::name) + ")");
+      // A point moved to this rank is overwritten by its state: its own packing is not compacted first
+      points->set_loading_factory(make_factory(PointStates::from_checkpoint));
+      return points;
     }
   } // namespace
 

@@ -90,6 +90,10 @@ namespace fe2dem::coupling
 
     std::string name() const override { return name_; }
 
+    /// The factory of points that a saved state overwrites at once (a point moved here by rebalance()):
+    /// it may skip what the state replaces, e.g. a DEM packing's compaction. Default: the factory.
+    void set_loading_factory(Factory factory) { loading_factory_ = std::move(factory); }
+
     void setup(const std::vector<MaterialPointId> &local_points) override
     {
       // Every rank learns every id; the sorted list is cut into n_ranks contiguous ranges, so the
@@ -291,7 +295,7 @@ namespace fe2dem::coupling
       for (std::size_t at = 0; at < incoming.size();)
         {
           const auto record = decode_point_state<dim>(incoming, at, &at);
-          Entry      e{record.id, factory_(record.id), false, false, {}, {}, {}, {}, {}, {}, 0.0};
+          Entry      e{record.id, (loading_factory_ ? loading_factory_ : factory_)(record.id), false, false, {}, {}, {}, {}, {}, {}, 0.0};
           unpack(record, e);
           kept.push_back(std::move(e));
         }
@@ -605,7 +609,7 @@ namespace fe2dem::coupling
 
     MPI_Comm                     comm_;
     int                          rank_ = 0, n_ranks_ = 1;
-    Factory                      factory_;
+    Factory                      factory_, loading_factory_;
     PoolParameters               parameters_;
     std::string                  name_;
     std::vector<MaterialPointId> all_ids_;
