@@ -370,20 +370,16 @@ namespace
     double d_mean = 0.0; // mean diameter, for the inertial number
     for (double r : rve.particles().radius)
       d_mean += 2.0 * r / rve.n_particles();
-    std::vector<std::string> columns; // of rve.csv's header
     auto row = [&](unsigned long step) {
       const auto     d = rve.diagnostics();
       const Mat<dim> eps = strain_of<dim>(rve.cell().deformation(), rp.rve_parameters.exponential_map);
-      std::ostringstream line; // checked before it joins rve.csv
-      line << step << ',' << round_trip(rve.time()); // every number in the fewest digits that read back to it
+      std::vector<double> values{rve.time()}; // the columns after step, in the header's order
       for (int a = 0; a < dim; ++a)
         for (int b = a; b < dim; ++b)
-          line << ',' << round_trip(eps(a, b));
+          values.push_back(eps(a, b));
       for (int a = 0; a < dim; ++a)
         for (int b = a; b < dim; ++b)
-          line << ',' << round_trip(0.5 * (d.stress(a, b) + d.stress(b, a)));
-      line << ',' << round_trip(d.pressure) << ',' << round_trip(deviatoric_q<dim>(d.stress)) << ','
-           << round_trip(eps.trace());
+          values.push_back(0.5 * (d.stress(a, b) + d.stress(b, a)));
       // inertial number I = gamma_dot d sqrt(rho / p) (GDR MiDi, Eur. Phys. J. E 14 (2004) 341), with
       // gamma_dot = sqrt(2 D':D') the deviatoric strain rate of the cell
       const Mat<dim> D     = 0.5 * (rve.velocity_gradient() + rve.velocity_gradient().transpose());
@@ -392,29 +388,25 @@ namespace
       const double   inertial =
         d.pressure > 0 ? rate * d_mean * std::sqrt(rve.integration_parameters().density / d.pressure) : 0.0;
       const double elastic = rve.elastic_energy();
-      for (const double v : {d.coordination, d.mechanical_coordination, d.packing_fraction, d.unbalanced_force_ratio,
-                             d.kinetic_energy, elastic > 0 ? d.kinetic_energy / elastic : 0.0, inertial,
-                             d.n_contacts ? double(d.n_sliding) / d.n_contacts : 0.0,
-                             rve.cell().deformation().determinant(), d.unbalanced_torque_ratio})
-        line << ',' << round_trip(v);
+      values.insert(values.end(),
+                    {d.pressure, deviatoric_q<dim>(d.stress), eps.trace(), d.coordination, d.mechanical_coordination,
+                     d.packing_fraction, d.unbalanced_force_ratio, d.kinetic_energy,
+                     elastic > 0 ? d.kinetic_energy / elastic : 0.0, inertial,
+                     d.n_contacts ? double(d.n_sliding) / d.n_contacts : 0.0, rve.cell().deformation().determinant(),
+                     d.unbalanced_torque_ratio});
       // no non-finite number is written as a result (issue 28, 2): the run stops, rve.csv ends before it
-      if (columns.empty())
-        {
-          const std::string text = csv.str(), header = text.substr(text.rfind("\nstep,") + 1);
-          std::istringstream names(header.substr(0, header.find('\n')));
-          for (std::string name; std::getline(names, name, ',');)
-            columns.push_back(name);
-        }
-      std::istringstream fields(line.str());
-      std::string        field;
-      for (std::size_t k = 0; k < columns.size() && std::getline(fields, field, ','); ++k)
-        if (const std::string &name = columns[k]; !std::isfinite(std::strtod(field.c_str(), nullptr)))
+      for (std::size_t k = 0; k < values.size(); ++k)
+        if (!std::isfinite(values[k]))
           {
             write_file_atomically(rp.output + "/rve.csv", csv.str());
-            throw SimulationError("step " + std::to_string(step) + ": " + name + " = " + field +
+            throw SimulationError("step " + std::to_string(step) + ": rve.csv column " + std::to_string(k + 2) + " = " +
+                                  std::to_string(values[k]) +
                                   " is not finite (the run is stopped; rve.csv ends at the step before)");
           }
-      csv << line.str() << '\n';
+      csv << step; // every number in the fewest digits that read back to it
+      for (const double v : values)
+        csv << ',' << round_trip(v);
+      csv << '\n';
       return d;
     };
 
