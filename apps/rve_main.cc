@@ -136,7 +136,7 @@ namespace
                         "strain path: tangent.csv gets at each committed increment the affine and the relaxed "
                         "tangent of the contact network (micro/network_tangent.h), and with probes the tangent of "
                         "central differences of relaxed answers (tangent probe size)");
-      prm.declare_entry("tangent probe size", "1e-4", Patterns::Double(0), "strain h of those probes");
+      prm.declare_entry("tangent probe size", "1e-4", Patterns::Double(0), "strain h of those probes, (0, 0.01)");
       prm.leave_subsection();
     }
 
@@ -207,6 +207,8 @@ namespace
       require(r_min > 0, "minimum radius", r_min, "> 0 m");
       require(r_max >= r_min, "maximum radius", r_max, ">= the minimum radius");
       require(target_pressure > 0, "target pressure", target_pressure, "> 0 Pa");
+      // a central difference of h = 0 is 0/0 (issue 28: tangent.csv got nan), h >= 1 inverts the cell
+      require(tangent_probe_size > 0 && tangent_probe_size < 0.01, "tangent probe size", tangent_probe_size, "in (0, 0.01)");
       with_loading_program(program, [&](auto chosen) {
         using Program = decltype(chosen);
         if (Program::strain_driven)
@@ -475,6 +477,10 @@ namespace
             tangent_csv << ",m_" << I + 1 << J + 1;
         tangent_csv << '\n';
         auto mandel_row = [&](unsigned k, const char *kind, const std::array<double, dim * dim * dim * dim> &C) {
+          for (const double c : C) // never written as a result (issue 28, 2)
+            if (!std::isfinite(c))
+              throw SimulationError("increment " + std::to_string(k) + ": the " + kind +
+                                    " tangent is not finite (tangent.csv ends at the increment before)");
           tangent_csv << k << ',' << kind;
           for (const auto &[a, b] : pairs)
             for (const auto &[c, d] : pairs)
@@ -532,7 +538,7 @@ namespace
         write_tangents(0);
         if (rp.particle_files_every)
           snapshot(0);
-        unsigned long total = 0, apart = 0;
+        unsigned long total = 0, apart = 0, unrelaxed = 0;
         std::printf("loading: strain path in %u increments%s ...\n", n_increments,
                     rp.strain_path_file.empty() ? "" : (" from " + rp.strain_path_file).c_str());
         for (unsigned k = 1; k <= n_increments; ++k)
@@ -550,6 +556,7 @@ namespace
             // the coupling reports such an RVE as failed (coupling/src/dem_rve_material.cc); here the path goes on
             const bool came_apart_now = came_apart<dim>(response.diagnostics);
             apart += came_apart_now;
+            unrelaxed += response.status != RveStatus::converged;
             std::printf("  increment %u/%u: %lu DEM steps, %s, p %.4g Pa, q %.4g Pa%s\n", k, n_increments,
                         response.steps, response.status == RveStatus::converged ? "quasi-static" : response.message.c_str(),
                         response.diagnostics.pressure + 0.0, deviatoric_q<dim>(response.stress) + 0.0,
@@ -563,6 +570,10 @@ namespace
           std::printf("%lu of %u increments ended with the packing come apart\n", apart, n_increments);
         std::printf("done in %s: %s/rve.csv%s\n", format_time(elapsed()).c_str(), rp.output.c_str(),
                     rp.tangents == "none" ? "" : (", " + rp.output + "/tangent.csv").c_str());
+        if (unrelaxed > 0) // its stresses are not answers at rest (issue 28, 7)
+          return target_missed(std::to_string(unrelaxed) + " of " + std::to_string(n_increments) +
+                               " increments were not relaxed to the quasi-static criteria within 'maximum relaxation "
+                               "steps' = " + std::to_string(rp.rve_parameters.max_relaxation_steps));
         return 0;
       }
     std::printf("loading: %s, %lu steps of %.3g s ...\n", rp.program.c_str(), n_steps, dt);

@@ -133,11 +133,20 @@ sed 's/set target strain tensor = -0.01, 0.005, 0.005, 0/set target strain tenso
 out=$("$exe" "$work/path3.prm" 2>&1); rc=$?
 [ $rc -eq 1 ] || fail "3-component strain tensor: exit code $rc"
 echo "$out" | grep -q "target strain tensor" || fail "3-component strain tensor not named: $out"
+# a probe of size 0 is 0/0: refused, never written as nan (issue 28)
+printf 'subsection Output\n  set tangent probe size = 0\nend\n' | cat "$work/path.prm" - > "$work/h0.prm"
+out=$("$exe" "$work/h0.prm" 2>&1); rc=$?
+[ $rc -eq 1 ] || fail "tangent probe size 0: exit code $rc"
+echo "$out" | grep -q "invalid value 0 for parameter 'tangent probe size': allowed in (0, 0.01)" || fail "tangent probe size 0 not named: $out"
 # An isotropic extension of 1 % opens every contact of a packing at 100 kPa (overlaps of about 0.2 % of
-# a diameter): the increment says so, the run goes on to the end and counts such increments.
+# a diameter): the increment says so, the run goes on to the end and counts such increments; a gas
+# never comes to rest, so the increments are not relaxed and the run ends with exit 3 saying so.
 sed 's/set target strain tensor = -0.01, 0.005, 0.005, 0/set target strain tensor = 0.01, 0, 0, 0.01/' \
     "$work/path.prm" > "$work/apart.prm"
-"$exe" "$work/apart.prm" > "$work/apart.txt" 2>&1 || fail "strain path that opens the packing failed: $(cat "$work/apart.txt")"
+"$exe" "$work/apart.prm" > "$work/apart.txt" 2>&1; rc=$?
+[ $rc -eq 3 ] || fail "strain path that opens the packing: exit $rc: $(cat "$work/apart.txt")"
+grep -q "3 of 3 increments were not relaxed to the quasi-static criteria within 'maximum relaxation steps'" \
+  "$work/apart.txt" || fail "unrelaxed increments not said: $(cat "$work/apart.txt")"
 grep -q "increment 3/3: .*came apart (no contacts" "$work/apart.txt" || fail "opened packing not reported: $(cat "$work/apart.txt")"
 grep -q "of 3 increments ended with the packing come apart" "$work/apart.txt" || fail "increments that came apart not counted"
 grep -q -- "p -0 Pa" "$work/apart.txt" && fail "a negative zero pressure printed"

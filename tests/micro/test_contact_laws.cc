@@ -176,6 +176,18 @@ TEST(RollingResistance, MomentIsCappedAtMuRTimesNormalForce)
   EXPECT_GT(diss.rolling, 0.0);
 }
 
+TEST(RollingResistance, AStiffnessThatUnderflowsHoldsNoEnergy)
+{
+  // mu_r = 1e-300 switches rolling resistance on, and k_r = 2.25 k_n mu_r^2 R*^2 underflows to 0: the moment
+  // stays 0 and so does its energy (issue 28: 0/0 made the elastic energy NaN and no preparation converged)
+  LinearSpringDashpot::Parameters law;
+  law.kn = 1e5, law.kt = 5e4, law.friction = 0.5, law.rolling.mu_r = 1e-300;
+  ASSERT_TRUE(LinearSpringDashpot::has_rolling(law));
+  ASSERT_EQ(law.rolling.k_r(law.kn, 5e-4), 0.0);
+  const LinearSpringDashpot::History<2> h{1e-3};
+  EXPECT_EQ(LinearSpringDashpot::elastic_energy<2>(law, h, 0.0, 1e-5, 5e-4), 0.5 * 1e5 * 1e-10 + 0.5 * 1e-6 / 5e4);
+}
+
 TEST(ContactLaws, RegistryFindsLawsByNameAndRejectsOthers)
 {
   EXPECT_EQ(with_contact_law("linear", [](auto law) { return std::string(decltype(law)::name); }), "linear");

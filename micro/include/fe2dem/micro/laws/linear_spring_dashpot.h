@@ -68,8 +68,9 @@ namespace fe2dem::micro
       double e = 0.5 * p.kn * overlap * overlap;
       if (p.kt > 0.0)
         e += 0.5 * squared_norm(h.ft) / p.kt;
-      if (has_rolling(p))
-        e += 0.5 * squared_norm(moment) / p.rolling.k_r(p.kn, r_eff);
+      const double kr = has_rolling(p) ? p.rolling.k_r(p.kn, r_eff) : 0.0;
+      if (kr > 0.0) // a k_r that underflows to 0 (mu_r = 1e-300) holds no moment and no energy
+        e += 0.5 * squared_norm(moment) / kr;
       return e;
     }
   };
