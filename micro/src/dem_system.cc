@@ -1,6 +1,7 @@
 #include <fe2dem/micro/dem_system.h>
 
 #include <Eigen/LU>
+#include <Eigen/SVD>
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include <algorithm>
@@ -222,7 +223,6 @@ namespace fe2dem::micro
     double             sigma[dim][dim] = {}, sigma_viscous[dim][dim] = {};
     ContactDissipation dissipation;
     std::size_t        n_touch = 0, n_slide = 0;
-    double             twist2_max = 0.0;
     // the chunk
     std::size_t nb = 0, n_apart = 0;
     uint32_t    touching[block], apart[block];
@@ -390,10 +390,8 @@ namespace fe2dem::micro
     const uint32_t *const ci = chunk.ci, *const cj = chunk.cj;
     const History *const  history = chunk.history;
     const Rot<dim> *const rolling = chunk.rolling;
-    const double          dt      = chunk.dt;
     double                Lc[dim][dim];
     std::memcpy(Lc, chunk.Lc, sizeof Lc);
-    double twist2_max = chunk.twist2_max;
     for (std::size_t b = 0; b < nb; ++b)
       {
         const std::size_t c = chunk.touching[b];
@@ -442,11 +440,6 @@ namespace fe2dem::micro
                 lanes.omega_i[k][b] = rot_component(omega_i, k);
                 lanes.omega_j[k][b] = rot_component(omega_j, k);
               }
-            if constexpr (dim == 3) // no twist in 2D
-              {
-                const double theta = tangent::twist_angle(omega_i, omega_j, Vec<3>(n[0], n[1], n[2]), dt);
-                twist2_max         = std::max(twist2_max, theta * theta);
-              }
           }
         for (int k = 0; k < dim; ++k)
           lanes.n[k][b] = n[k], lanes.v[k][b] = v_rel[k];
@@ -463,11 +456,10 @@ namespace fe2dem::micro
           for (int k = 0; k < n_rot; ++k)
             lanes.moment[k][b] = rot_component(rolling[c], k);
       }
-    chunk.twist2_max = twist2_max;
   }
 
-  // The contact law over the lanes (the series of the twist, no cos/sin and no branch, when every angle
-  // of the chunk is small), then the histories back and the dissipation summed in contact order.
+  // The contact law over the lanes (no branch: SIMD), then the histories back and the dissipation summed in
+  // contact order.
   template <int dim, class Law>
   template <class F>
   [[gnu::always_inline]] inline void DemSystem<dim, Law>::apply_law(ContactChunk<F> &chunk) const
@@ -524,11 +516,7 @@ namespace fe2dem::micro
           lanes.fn_viscous[b] = out.fn_viscous;
         }
     };
-    if (chunk.twist2_max < tangent::small_twist_bound)
-      law_over_lanes(WithSmallTwist<F>{});
-    else
-      law_over_lanes(F{});
-    chunk.twist2_max = 0.0;
+    law_over_lanes(F{});
     History *const     history     = chunk.history;
     Rot<dim> *const    rolling     = chunk.rolling;
     ContactDissipation dissipation = chunk.dissipation;
@@ -740,7 +728,24 @@ namespace fe2dem::micro
     const double   alpha    = integration_.local_damping;
     const bool     damped   = alpha > 0.0;
     const Rot<dim> w_cell_next = spin(L_new); // the next force pass reads omega~ + cell spin
-
+    // The fluctuations turn with the cell's spin (v~' = W v~ besides the forces; spins as well in 3D), so
+    // that a rigidly rotated cell carries a moving packing as it carries one at rest (issue 27): the
+    // velocities are kept in the frame of the configuration the next force pass sees, v~ R v~ with R the
+    // step's rotation, the position update takes them half-way (R_half). Nothing changes without spin.
+    const bool     co_rotate = !(w_cell_next == RotationTraits<dim>::zero());
+    const Mat<dim> R_step    = co_rotate ? cayley_rotation(w_cell_next, dt) : Mat<dim>(Mat<dim>::Identity());
+    const Mat<dim> R_half    = co_rotate ? cayley_rotation(w_cell_next, 0.5 * dt) : Mat<dim>(Mat<dim>::Identity());
+    // Cundall's damping acts per component: in the axes of the cell turned by the rotation R of the polar
+    // decomposition F = R U of its deformation, so that it is objective (issue 27); R = I, and the
+    // global axes, for a symmetric F
+    const Mat<dim> F_now         = cell_.deformation();
+    const bool     turned_damping = damped && !(F_now == F_now.transpose());
+    Mat<dim>       R_damping      = Mat<dim>::Identity();
+    if (turned_damping)
+      {
+        const Eigen::JacobiSVD<Mat<dim>> svd(F_now, Eigen::ComputeFullU | Eigen::ComputeFullV);
+        R_damping = svd.matrixU() * svd.matrixV().transpose();
+      }
     if (packed_behind_) // particles() was written since the force pass
       refresh_packed();
     const std::size_t n = p_.size();
@@ -758,13 +763,22 @@ namespace fe2dem::micro
         for (int k = 0; k < dim; ++k)
           f_contact[k] = a.f[k], v_old[k] = b.v[k];
         Vec<dim> f = f_contact;
-        if (damped) // Cundall's local non-viscous damping (Cundall, 1987; PFC manual): f -= alpha |f| sgn(v)
+        if (turned_damping)
+          {
+            Vec<dim> f_turned = R_damping.transpose() * f;
+            damp(f_turned, Vec<dim>(R_damping.transpose() * v_old), alpha);
+            f = R_damping * f_turned;
+          }
+        else if (damped) // Cundall's local non-viscous damping (Cundall, 1987; PFC manual): f -= alpha |f| sgn(v)
           damp(f, v_old, alpha);
-        const Vec<dim> v_new = v_old + (dt * b.inv_mass) * f;
+        Vec<dim> v_new = v_old + (dt * b.inv_mass) * f;
         if constexpr (F::energy)
           if (damped)
             local_dissipation -= (f - f_contact).dot(0.5 * (v_old + v_new)) * dt;
-        p_.s[i] += dt * (H_mid_inv * v_new); // s' = H^{-1} v~ (x = H s, x' = L x + v~)
+        if (co_rotate)
+          p_.s[i] += dt * (H_mid_inv * (R_half * v_new)), v_new = R_step * v_new;
+        else
+          p_.s[i] += dt * (H_mid_inv * v_new); // s' = H^{-1} v~ (x = H s, x' = L x + v~)
         const Vec<dim> x_new = H_next * p_.s[i];
         for (int k = 0; k < dim; ++k)
           b.v[k] = v_new[k], b.x[k] = x_new[k];
@@ -776,14 +790,24 @@ namespace fe2dem::micro
             Rot<dim> t_contact;
             for (int k = 0; k < n_rot; ++k)
               rot_component(t_contact, k) = a.t[k];
-            Rot<dim>       t     = t_contact;
+            Rot<dim> t     = t_contact;
             const Rot<dim> w_old = p_.omega[i];
-            if (damped)
+            if constexpr (dim == 3)
+              if (turned_damping)
+                {
+                  Rot<dim> t_turned = R_damping.transpose() * t;
+                  damp(t_turned, Rot<dim>(R_damping.transpose() * w_old), alpha);
+                  t = R_damping * t_turned;
+                }
+            if (damped && !(dim == 3 && turned_damping))
               damp(t, w_old, alpha);
-            const Rot<dim> w_new = w_old + (dt * p_.inv_inertia[i]) * t;
+            Rot<dim> w_new = w_old + (dt * p_.inv_inertia[i]) * t;
             if constexpr (F::energy)
               if (damped)
                 local_dissipation -= dot_rot(t - t_contact, 0.5 * (w_old + w_new)) * dt;
+            if constexpr (dim == 3)
+              if (co_rotate)
+                w_new = R_step * w_new;
             p_.omega[i] = w_new;
             spins_[i]   = w_new + w_cell_next;
             ke += 0.5 / p_.inv_inertia[i] * squared_norm(w_new);

@@ -2,6 +2,8 @@
 #include <fe2dem/micro/rve.h>
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
+#include <unsupported/Eigen/MatrixFunctions>
 
 #include <cmath>
 
@@ -52,6 +54,24 @@ namespace fe2dem::micro
     const Mat<dim> s = 0.5 * (F + F.transpose());
     return exponential_map ? spectral<dim>(s, [](double x) { return std::log(x); }) : Mat<dim>(s - Mat<dim>::Identity());
   }
+  template <int dim>
+  Mat<dim> hencky_strain(const Mat<dim> &F)
+  {
+    return spectral<dim>(F * F.transpose(), [](double x) { return 0.5 * std::log(x); });
+  }
+
+  template <int dim>
+  Mat<dim> polar_rotation(const Mat<dim> &F)
+  {
+    if (F == F.transpose())
+      return Mat<dim>::Identity();
+    const Eigen::JacobiSVD<Mat<dim>> svd(F, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    return svd.matrixU() * svd.matrixV().transpose();
+  }
+  template Mat<2> hencky_strain<2>(const Mat<2> &);
+  template Mat<3> hencky_strain<3>(const Mat<3> &);
+  template Mat<2> polar_rotation<2>(const Mat<2> &);
+  template Mat<3> polar_rotation<3>(const Mat<3> &);
   template Mat<2> deformation_for<2>(const Mat<2> &, bool);
   template Mat<3> deformation_for<3>(const Mat<3> &, bool);
   template Mat<2> strain_of<2>(const Mat<2> &, bool);
@@ -87,19 +107,7 @@ namespace fe2dem::micro
             system.step(F * H0);
           }
         response.steps = n;
-        const RelaxationReport relaxed =
-          relax(system, parameters_.unbalanced_tolerance, parameters_.max_relaxation_steps, parameters_.check_every,
-                parameters_.kinetic_ratio_tolerance);
-        response.steps += relaxed.steps;
-        response.status = relaxed.converged ? RveStatus::converged : RveStatus::step_cap_reached;
-        system.compute_forces();
-        response.diagnostics = system.diagnostics();
-        response.stress      = response.diagnostics.stress;
-        if (response.status == RveStatus::step_cap_reached)
-          response.message = "relaxation cap of " + std::to_string(parameters_.max_relaxation_steps) +
-                             " steps reached (unbalanced force ratio " +
-                             std::to_string(response.diagnostics.unbalanced_force_ratio) + ", torque ratio " +
-                             std::to_string(response.diagnostics.unbalanced_torque_ratio) + ")";
+        relax_into(system, response);
       }
     catch (const std::exception &e) // SimulationError, or a cell too thin for the strain
       {
@@ -108,6 +116,75 @@ namespace fe2dem::micro
         response.message = e.what();
       }
     return response;
+  }
+
+  template <int dim, class Law>
+  void Rve<dim, Law>::relax_into(DemSystem<dim, Law> &system, RveResponse<dim> &response) const
+  {
+    const RelaxationReport relaxed = relax(system, parameters_.unbalanced_tolerance, parameters_.max_relaxation_steps,
+                                           parameters_.check_every, parameters_.kinetic_ratio_tolerance);
+    response.steps += relaxed.steps;
+    response.status = relaxed.converged ? RveStatus::converged : RveStatus::step_cap_reached;
+    system.compute_forces();
+    response.diagnostics = system.diagnostics();
+    response.stress      = response.diagnostics.stress;
+    if (response.status == RveStatus::step_cap_reached)
+      response.message = "relaxation cap of " + std::to_string(parameters_.max_relaxation_steps) +
+                         " steps reached (unbalanced force ratio " +
+                         std::to_string(response.diagnostics.unbalanced_force_ratio) + ", torque ratio " +
+                         std::to_string(response.diagnostics.unbalanced_torque_ratio) + ")";
+  }
+
+  template <int dim, class Law>
+  RveResponse<dim> Rve<dim, Law>::drive_deformation(DemSystem<dim, Law> &system, const Mat<dim> &F_target) const
+  {
+    RveResponse<dim> response;
+    try
+      {
+        const Mat<dim> H0      = system.cell().reference_matrix();
+        const Mat<dim> F_start = system.cell().deformation();
+        const Mat<dim> dF      = F_target * F_start.inverse();
+        if (!F_target.allFinite() || !(dF.determinant() > 0.0))
+          throw SimulationError("the requested deformation gradient is not finite or does not keep the cell's "
+                                "orientation (det F F_c^-1 <= 0)");
+        // log of the increment (Eigen's inverse scaling and squaring); a rotation by pi has none that is real
+        const Mat<dim> G = dF.log();
+        if (!G.allFinite() || (G.exp() - dF).norm() > 1e-10 * dF.norm())
+          throw SimulationError("the deformation gradient increment has no real logarithm (a rotation by 180 "
+                                "degrees or more in one increment?): use more increments");
+        const auto n = parameters_.steps_for((F_target - F_start).cwiseAbs().maxCoeff(), system.time_step());
+        for (unsigned long k = 1; k <= n; ++k)
+          {
+            const Mat<dim> Gk = (static_cast<double>(k) / n) * G;
+            system.step(Gk.exp() * F_start * H0);
+          }
+        response.steps = n;
+        relax_into(system, response);
+      }
+    catch (const std::exception &e)
+      {
+        response         = RveResponse<dim>{};
+        response.status  = RveStatus::failed;
+        response.message = e.what();
+      }
+    return response;
+  }
+
+  template <int dim, class Law>
+  RveResponse<dim> Rve<dim, Law>::apply_deformation(const Mat<dim> &F)
+  {
+    trial_              = committed_;
+    has_trial_          = true;
+    const auto response = drive_deformation(trial_, F);
+    trial_failed_       = response.status == RveStatus::failed;
+    return response;
+  }
+
+  template <int dim, class Law>
+  RveResponse<dim> Rve<dim, Law>::probe_deformation(const Mat<dim> &F) const
+  {
+    DemSystem<dim, Law> copy = committed_;
+    return drive_deformation(copy, F);
   }
 
   template <int dim, class Law>

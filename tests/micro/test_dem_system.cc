@@ -387,18 +387,17 @@ namespace
   }
 } // namespace
 
-TEST(ContactHistory, TwistedByTheExactAngleAtAnySpinRate)
+TEST(ContactHistory, TwistedByTheMidpointRotationAtAnySpinRate)
 {
   // Spin about the normal gives no relative velocity at the contact point (v_rel = 0), so one pass only
-  // twists the history about n by theta = (omega_i + omega_j) . n dt / 2 = omega dt: h -> R(theta) h
-  // (contact_law.h, rotate_with_contact). The pass takes a series for cos/sin when every angle of a chunk
-  // is below 1e-3; at theta = 0.3 that series would be off by theta^6 / 720 = 1e-6.
+  // turns the history about n by the Cayley (midpoint) rotation of the mean spin over dt (contact_law.h,
+  // rotate_with_contact): h -> R(phi) h with tan(phi / 2) = omega dt / 2, at a small and a large angle.
   const Vec<3> f0(0.0, 3e-3, 4e-3);
   for (const double theta : {5e-4, 0.3})
     {
       const Vec<3> h        = history_after_twist(theta / 1e-6, f0);
-      const double c        = std::cos(theta), s = std::sin(theta);
-      const Vec<3> expected = c * f0 + s * Vec<3>(1.0, 0.0, 0.0).cross(f0);
+      const double phi      = 2.0 * std::atan(0.5 * theta);
+      const Vec<3> expected = std::cos(phi) * f0 + std::sin(phi) * Vec<3>(1.0, 0.0, 0.0).cross(f0);
       EXPECT_LT((h - expected).norm(), 1e-14 * f0.norm()) << "theta = " << theta << ": " << h.transpose();
     }
 }
@@ -443,19 +442,18 @@ namespace
 
 TEST(Objectivity, RigidRotationOfTheCellRotatesTheStress)
 {
-  // sigma -> Q sigma Q^T with the tangential springs carried by their contacts. The velocity
-  // fluctuations are not rotated with the frame (the affine-frame equations of motion neglect that
-  // pseudo-force), so the packing is rotated at rest: the remaining error grows with the residual
-  // forces times the duration (2D: 3e-8 over 1000 steps, 1.6e-7 over 4000, measured). In 3D the
-  // tangent-plane transport is first order per step, which adds O(theta_step).
+  // sigma -> Q sigma Q^T with the tangential springs carried by their contacts (the Cayley rotation of the
+  // mean spin, contact_law.h) and the velocity fluctuations and spins turned with the cell's spin
+  // (DemSystem::integrate): the packing, at rest to an unbalanced force ratio of 1e-4 only, moves under
+  // its residual forces while it turns. Measured: 1.2e-10 (2D, 1000 steps), 1e-12 (3D, 2000 steps); with
+  // first-order transport and unrotated fluctuations they were 1e-8 and 1e-3.
   Mat<2> W2;
   W2 << 0, -1, 1, 0;
-  EXPECT_LT(rotation_error(dense_packing<2>(300, 1e5, 0.5, 5, false, 0.0), W2, 1000), 1e-6);
+  EXPECT_LT(rotation_error(dense_packing<2>(300, 1e5, 0.5, 5, false, 0.0), W2, 1000), 1e-9);
   const Vec<3> axis = Vec<3>(1, 2, 2) / 3.0;
   Mat<3>       W3;
   W3 << 0, -axis[2], axis[1], axis[2], 0, -axis[0], -axis[1], axis[0], 0;
-  const double error_3d = rotation_error(dense_packing<3>(300, 1e5, 0.5, 6, false, 0.0), W3, 2000);
-  EXPECT_LT(error_3d, 1e-3);
+  EXPECT_LT(rotation_error(dense_packing<3>(300, 1e5, 0.5, 6, false, 0.0), W3, 2000), 1e-10);
 }
 
 TEST(EnergyBalance, ClosesOnAShearedDensePacking)

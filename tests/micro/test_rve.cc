@@ -4,6 +4,8 @@
 
 #include <fe2dem/micro/rve.h>
 
+#include <unsupported/Eigen/MatrixFunctions>
+
 #include <gtest/gtest.h>
 
 using namespace fe2dem::micro;
@@ -434,4 +436,90 @@ TEST(Relaxation, TorquesCountInTheQuasiStaticCriteria)
               spun.unbalanced_torque_ratio, std::abs(spun.stress(0, 1) - spun.stress(1, 0)) / spun.pressure,
               report.steps, rested.unbalanced_torque_ratio,
               std::abs(rested.stress(0, 1) - rested.stress(1, 0)) / spun.pressure);
+}
+
+namespace
+{
+  /// A frictional packing compacted to 100 kPa, sheared by gamma_xy = 2e-3 (anisotropic stress, loaded
+  /// tangential springs) and relaxed at rest; its cell is the reference.
+  template <int dim, class Law>
+  DemSystem<dim, Law> sheared_packing(typename Law::Parameters law, double dt, uint64_t seed)
+  {
+    const double thickness = dim == 2 ? 2e-3 : 1.0;
+    Packing<dim> gas       = lattice_gas<dim>(dim == 2 ? 100 : 80, 0.9e-3, 1.1e-3, dim == 2 ? 0.4 : 0.25, seed, thickness);
+    IntegrationParameters ip = integration(dt, thickness);
+    ip.local_damping         = 0.2;
+    DemSystem<dim, Law> s(gas.cell, gas.x, gas.radius, law, ip);
+    CompactionParameters cp;
+    cp.target_pressure = 1e5;
+    compress_isotropic(s, cp);
+    s.zero_velocities();
+    const Mat<dim> H0 = s.cell().matrix();
+    for (int k = 1; k <= 2000; ++k)
+      {
+        Mat<dim> F = Mat<dim>::Identity();
+        F(0, 1)    = 1e-6 * k;
+        s.step(F * H0);
+      }
+    relax(s, 1e-4, 40000);
+    s.zero_velocities();
+    return s;
+  }
+
+  /// |sigma - Q sigma_0 Q^T| / |sigma_0| after turning the RVE rigidly by 40 degrees about the axis in n
+  /// increments (apply_deformation, each driven and relaxed), sigma_0 the answer of a copy held at F = I
+  /// for the same increments; and the largest sliding fraction seen (the springs must be loaded).
+  template <int dim, class Law>
+  double rotated_answer_error(const DemSystem<dim, Law> &packing, const Mat<dim> &W, int n)
+  {
+    RveParameters rp;
+    rp.loading_steps = 400;
+    Rve<dim, Law> turned(packing, rp), held(packing, rp);
+    RveResponse<dim> a, b;
+    for (int k = 1; k <= n; ++k)
+      {
+        const Mat<dim> Q = (W * (40.0 * M_PI / 180.0 * k / n)).exp();
+        a = turned.apply_deformation(Q), b = held.apply_deformation(Mat<dim>::Identity());
+        EXPECT_NE(a.status, RveStatus::failed) << a.message;
+        turned.commit(), held.commit();
+      }
+    const Mat<dim> Q        = (W * (40.0 * M_PI / 180.0)).exp();
+    const Mat<dim> expected = Q * b.stress * Q.transpose();
+    std::size_t    springs  = 0; // tangential springs loaded at the end
+    for (const auto &h : held.committed().histories())
+      springs += squared_norm(h.ft) > 0.0;
+    EXPECT_GT(springs, held.committed().n_touching() / 2);
+    EXPECT_GT(std::abs(b.stress(0, 1)), 1e-3 * std::abs(b.stress.trace())) << "not anisotropic";
+    return (a.stress - expected).norm() / expected.norm();
+  }
+} // namespace
+
+TEST(Objectivity, ARigidlyTurnedRveAnswersTheTurnedStress)
+{
+  // issue 27, 2: a pre-stressed anisotropic RVE, linear and Hertz-Mindlin contacts with friction, turned by
+  // 40 degrees in one increment and in 40 (F = Q, the cell driven along exp(W t)) with Cundall's damping
+  // on, gives Q sigma Q^T. Measured: 6e-11-1e-10 in one increment (400 steps of 1.7e-3 rad), 2e-12 in 40;
+  // 2-4e-7 with the damping in global axes, 1e-3 with first-order transport of the springs.
+  Mat<2> W2;
+  W2 << 0, -1, 1, 0;
+  const Vec<3> axis = Vec<3>(1, 2, 2) / 3.0;
+  Mat<3>       W3;
+  W3 << 0, -axis[2], axis[1], axis[2], 0, -axis[0], -axis[1], axis[0], 0;
+  LinearSpringDashpot::Parameters linear;
+  linear.kn = 1e5, linear.kt = 5e4, linear.damping_ratio = 0.2, linear.friction = 0.5;
+  HertzMindlin::Parameters hertz;
+  hertz.youngs_modulus = 1e8, hertz.poisson_ratio = 0.25, hertz.damping_ratio = 0.2, hertz.friction = 0.5;
+  const auto linear_2d = sheared_packing<2, LinearSpringDashpot>(linear, 4.5e-6, 3);
+  const auto linear_3d = sheared_packing<3, LinearSpringDashpot>(linear, 4.5e-6, 4);
+  const auto hertz_2d  = sheared_packing<2, HertzMindlin>(hertz, 2e-6, 5);
+  const auto hertz_3d  = sheared_packing<3, HertzMindlin>(hertz, 2e-6, 6);
+  for (const int n : {1, 40})
+    {
+      const double errors[] = {rotated_answer_error(linear_2d, W2, n), rotated_answer_error(linear_3d, W3, n),
+                               rotated_answer_error(hertz_2d, W2, n), rotated_answer_error(hertz_3d, W3, n)};
+      std::printf("  %d increments: linear 2D %.2e, 3D %.2e; Hertz-Mindlin 2D %.2e, 3D %.2e\n", n, errors[0],
+                  errors[1], errors[2], errors[3]);
+      for (const double e : errors)
+        EXPECT_LT(e, 1e-9) << n << " increments";
+    }
 }

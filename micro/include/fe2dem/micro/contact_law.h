@@ -78,16 +78,6 @@ namespace fe2dem::micro
     static constexpr bool rotation       = tangential_ || rolling_;
     static constexpr bool energy         = energy_;         ///< dissipation bookkeeping
     static constexpr bool kinetic_stress = kinetic_stress_; ///< kinetic term of the average stress
-    /// the kernel has checked that every contact's twist angle is small (series instead of cos/sin)
-    static constexpr bool small_twist = false;
-  };
-
-  /// F for a batch of contacts whose twist angles |theta| are all below 1e-3 (checked by the kernel): the
-  /// parts then have no branch left, and the kernel's loop over the batch runs in SIMD lanes.
-  template <class F>
-  struct WithSmallTwist : F
-  {
-    static constexpr bool small_twist = true;
   };
 
   /// h *= factor, written out in components: Eigen's SSE packets on a 3-vector keep a loop over contacts from
@@ -142,33 +132,30 @@ namespace fe2dem::micro
       return d;
     }
 
-    /// Twist angle of the contact frame in one step: theta = (omega_i + omega_j) . n dt / 2, the mean spin
-    /// of the pair about the normal.
-    inline double twist_angle(const Vec<3> &omega_i, const Vec<3> &omega_j, const Vec<3> &n, double dt)
-    {
-      return 0.5 * dt *
-             ((omega_i[0] + omega_j[0]) * n[0] + (omega_i[1] + omega_j[1]) * n[1] + (omega_i[2] + omega_j[2]) * n[2]);
-    }
-    /// theta^2 is below 1e-6 in rotate_with_contact when it is below small_twist_bound here (a margin for
-    /// the round-off of two evaluations of one expression).
-    constexpr double small_twist_bound = 0.9e-6;
-
-    /// Carries a tangential history with its contact from the last step's plane to the current one:
-    /// projection onto the plane normal to n with the magnitude kept, then the twist about n by the
-    /// mean spin of the pair (the rotation of the contact frame; YADE ScGeom, Šmilauer 2010, sec. 2.2).
-    /// In 2D the scalar along t rotates with t exactly.
-    template <bool small_twist = false>
+    /// Carries a tangential history with its contact from the last step's plane to the current one: the
+    /// rotation of the pair by its mean spin over the step, then the projection onto the plane normal to n
+    /// with the magnitude kept (what the normal turned beyond the mean spin: rolling and orbiting). The
+    /// spin rotation is the Cayley (midpoint) form R = (I - A/2)^-1 (I + A/2), A = [omega_mean dt]x,
+    /// R h = h + 2/(1 + c.c) (c x h + c x (c x h)), c = omega_mean dt / 2: the rotation whose generator the
+    /// cell's velocity gradient L = (H' - H) H_mid^-1 / dt is, so that a rigid rotation of the cell turns
+    /// every history by exactly the cell's rotation and the stress objectively (issue 27; the frame
+    /// rotation of YADE's ScGeom, Šmilauer 2010, sec. 2.2, split there into the normal's turn and the
+    /// twist about n, each to first order). In 2D the scalar along t rotates with t exactly.
     inline void rotate_with_contact(double &, const Vec<2> &, double, double, double) {}
-    /// Branch-free but for the twist's cos/sin (none with small_twist, the angle then checked by the caller
-    /// to be below 1e-3): selects instead of branches, so that a loop over contacts runs in SIMD lanes with
-    /// the same results.
-    template <bool small_twist = false>
+    /// Branch-free (selects, no trig): a loop over contacts runs in SIMD lanes.
     inline void rotate_with_contact(Vec<3> &h, const Vec<3> &n, const Vec<3> &omega_i, const Vec<3> &omega_j,
                                     double dt)
     {
-      const double hx = h[0], hy = h[1], hz = h[2], nx = n[0], ny = n[1], nz = n[2];
+      const double q  = 0.25 * dt; // c = (omega_i + omega_j) / 2 * dt / 2
+      const double cx = q * (omega_i[0] + omega_j[0]), cy = q * (omega_i[1] + omega_j[1]),
+                   cz = q * (omega_i[2] + omega_j[2]);
+      const double h0x = h[0], h0y = h[1], h0z = h[2];
+      const double ax = cy * h0z - cz * h0y, ay = cz * h0x - cx * h0z, az = cx * h0y - cy * h0x; // c x h
+      const double bx = cy * az - cz * ay, by = cz * ax - cx * az, bz = cx * ay - cy * ax;       // c x (c x h)
+      const double w  = 2.0 / (1.0 + cx * cx + cy * cy + cz * cz);
+      const double hx = h0x + w * (ax + bx), hy = h0y + w * (ay + by), hz = h0z + w * (az + bz);
+      const double nx = n[0], ny = n[1], nz = n[2];
       const double hh = hx * hx + hy * hy + hz * hz;
-      // 1/|h|^2 depends on the stored history only, so its division starts before the geometry is known
       const double inv_hh = 1.0 / hh;
       const double hn     = hx * nx + hy * ny + hz * nz;
       // rescale to the old magnitude: sqrt(hh / (hh - hn^2)) = 1 / sqrt(1 - y), y = hn^2 / hh; the series
@@ -179,22 +166,9 @@ namespace fe2dem::micro
       const double scale_series = 1.0 + y * (0.5 + 0.375 * y);
       const double scale_exact  = 1.0 / std::sqrt(1.0 - y);
       const double scale        = y < 1e-6 ? scale_series : scale_exact;
-      const double px = scale * (hx - hn * nx), py = scale * (hy - hn * ny), pz = scale * (hz - hn * nz);
-      // twist about n by theta = mean spin . n dt: h cos(theta) + (n x h) sin(theta), series for small theta
-      const double theta = twist_angle(omega_i, omega_j, n, dt);
-      const double t2    = theta * theta;
-      double       c  = 1.0 - 0.5 * t2 * (1.0 - t2 * (1.0 / 12.0));
-      double       s  = theta * (1.0 - t2 * (1.0 / 6.0) * (1.0 - t2 * (1.0 / 20.0)));
-      if constexpr (!small_twist)
-        if (!(t2 < 1e-6))
-          c = std::cos(theta), s = std::sin(theta);
-      // every value computed before it is selected: no arithmetic in a select, so that it stays a select
-      const double rx = c * px + s * (ny * pz - nz * py);
-      const double ry = c * py + s * (nz * px - nx * pz);
-      const double rz = c * pz + s * (nx * py - ny * px);
-      h[0] = keep ? rx : 0.0;
-      h[1] = keep ? ry : 0.0;
-      h[2] = keep ? rz : 0.0;
+      h[0] = keep ? scale * (hx - hn * nx) : 0.0;
+      h[1] = keep ? scale * (hy - hn * ny) : 0.0;
+      h[2] = keep ? scale * (hz - hn * nz) : 0.0;
     }
 
     /// Rolling: relative rotation rate of j with respect to i, normal to the contact axis in 3D.
@@ -260,7 +234,7 @@ namespace fe2dem::micro
                         double mu, double dt, ContactDissipation *dissipation)
     {
       const double limit = mu * std::max(out.fn, 0.0); // read before the history is written (no aliasing doubt)
-      tangent::rotate_with_contact<F::small_twist>(ft, g.n, g.omega_i, g.omega_j, dt);
+      tangent::rotate_with_contact(ft, g.n, g.omega_i, g.omega_j, dt);
       tangent::add_spring_increment(ft, g.v_rel, vn, g.n, kt * dt);
       double excess = 0.0;
       out.sliding   = cap(ft, limit, excess);
@@ -290,7 +264,7 @@ namespace fe2dem::micro
     void apply(Rot<dim> &moment, const ContactGeometry<dim> &g, double kn, double fn, double dt,
                ContactDissipation *dissipation) const
     {
-      tangent::rotate_with_contact<F::small_twist>(moment, g.n, g.omega_i, g.omega_j, dt);
+      tangent::rotate_with_contact(moment, g.n, g.omega_i, g.omega_j, dt);
       const double kr = k_r(kn, g.r_eff);
       add_scaled(moment, -kr * dt, tangent::rolling_rate(g.omega_i, g.omega_j, g.n));
       double excess = 0.0;

@@ -63,6 +63,13 @@ namespace fe2dem::micro
   template <int dim>
   Mat<dim> strain_of(const Mat<dim> &F, bool exponential_map);
 
+  /// The Hencky (logarithmic, Eulerian) strain log V = log(F F^T) / 2 of a full deformation gradient.
+  template <int dim>
+  Mat<dim> hencky_strain(const Mat<dim> &F);
+  /// R of the polar decomposition F = R U (I for a symmetric F).
+  template <int dim>
+  Mat<dim> polar_rotation(const Mat<dim> &F);
+
   template <int dim>
   bool came_apart(const Diagnostics<dim> &d)
   {
@@ -81,6 +88,12 @@ namespace fe2dem::micro
     RveResponse<dim> apply_strain(const Mat<dim> &strain);
     /// The same drive on a copy of the committed state, leaving the trial alone (a tangent probe).
     RveResponse<dim> probe(const Mat<dim> &strain) const;
+    /// Drives the cell from the committed state to the full deformation gradient F (H = F H0, not
+    /// symmetrised: rotations too) along the path of constant velocity gradient between them,
+    /// F(t) = exp((t/T) log(F F_c^-1)) F_c (rigid when F F_c^-1 is a rotation), then relaxes at fixed cell.
+    /// Fails (status failed, message) when F F_c^-1 has no real logarithm: det <= 0, or a half turn.
+    RveResponse<dim> apply_deformation(const Mat<dim> &F);
+    RveResponse<dim> probe_deformation(const Mat<dim> &F) const;
     void             commit();   ///< the last trial becomes the committed state (refused if it failed)
     void             rollback(); ///< forget the last trial
     /// Replaces the committed state (an RVE moved from another rank); no trial afterwards.
@@ -98,6 +111,10 @@ namespace fe2dem::micro
   private:
     /// Drives `system` from its own state to the strain and relaxes it (apply_strain's work).
     RveResponse<dim> drive(DemSystem<dim, Law> &system, const Mat<dim> &strain) const;
+    /// ... to F along the constant velocity gradient (apply_deformation's work).
+    RveResponse<dim> drive_deformation(DemSystem<dim, Law> &system, const Mat<dim> &F) const;
+    /// The relaxation after the loading steps and the response it gives.
+    void relax_into(DemSystem<dim, Law> &system, RveResponse<dim> &response) const;
 
     DemSystem<dim, Law> committed_, trial_;
     RveParameters       parameters_;

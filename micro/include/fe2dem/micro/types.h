@@ -61,6 +61,24 @@ namespace fe2dem::micro
     return {0.5 * (L(2, 1) - L(1, 2)), 0.5 * (L(0, 2) - L(2, 0)), 0.5 * (L(1, 0) - L(0, 1))};
   }
 
+  /// The Cayley (midpoint) rotation of the spin w over a time t: (I - A/2)^-1 (I + A/2), A = [w t]x, i.e.
+  /// I + 2/(1 + c.c) ([c]x + [c]x^2) with c = w t / 2 (Hughes & Winget, IJNME 15 (1980) 1862: the incrementally objective update). For the
+  /// skew part of L = (H' - H) H_mid^-1 / dt of a rigid rotation H' = Q H, it is Q exactly.
+  inline Mat<2> cayley_rotation(double w, double t)
+  {
+    const double c = 0.5 * w * t, k = 1.0 / (1.0 + c * c);
+    Mat<2>       R;
+    R << k * (1.0 - c * c), -2.0 * k * c, 2.0 * k * c, k * (1.0 - c * c);
+    return R;
+  }
+  inline Mat<3> cayley_rotation(const Vec<3> &w, double t)
+  {
+    const Vec<3> c = 0.5 * t * w;
+    Mat<3>       C;
+    C << 0, -c[2], c[1], c[2], 0, -c[0], -c[1], c[0], 0;
+    return Mat<3>::Identity() + (2.0 / (1.0 + c.squaredNorm())) * (C + C * C);
+  }
+
   /// Deviatoric invariant q = sqrt(3/2 s:s) in 3D, sqrt(2 s:s) in 2D (s the deviator of the symmetric
   /// part): sigma_1 - sigma_3 for triaxial (3D) and biaxial (2D) states.
   template <int dim>
