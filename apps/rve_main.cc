@@ -20,6 +20,8 @@
 #include <deal.II/base/parameter_handler.h>
 #include <deal.II/base/utilities.h>
 
+#include <unsupported/Eigen/MatrixFunctions>
+
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -52,6 +54,11 @@ namespace
     std::vector<double> strain_tensor;
     unsigned            increments = 10;
     std::string         strain_path_file;
+    std::string         deformation_path_file; ///< deformation path: rows of F
+    std::vector<double> velocity_gradient;     ///< velocity gradient: L, 1/s, row by row
+    double              duration = 1e-3;       ///< velocity gradient: s
+    double              rotation_angle = 40;   ///< rotation: degrees
+    std::vector<double> rotation_axis;         ///< rotation: 3D axis
     unsigned            particle_files_every = 0;
     RveParameters       rve_parameters;
     std::string output = "output/rve";
@@ -106,6 +113,15 @@ namespace
                         "strain path: a table with one row per increment, the dim x dim total strain components row "
                         "by row (commas or blanks, '#' comments, an optional header line); when set, it replaces "
                         "'target strain tensor' and 'increments'");
+      prm.declare_entry("deformation path file", "", Patterns::Anything(),
+                        "deformation path: a table in the layout of the strain path file whose rows are full "
+                        "deformation gradients F (H = F H0, not symmetrised), det F > 0");
+      prm.declare_entry("velocity gradient", "0, -1, 1, 0", Patterns::List(Patterns::Double(), 4, 9),
+                        "velocity gradient: L in 1/s, row by row, held for 'duration' (F = exp(L t))");
+      prm.declare_entry("duration", "1e-3", Patterns::Double(0), "velocity gradient: s, > 0");
+      prm.declare_entry("rotation angle", "40", Patterns::Double(), "rotation: degrees, |angle| < 180 per increment");
+      prm.declare_entry("rotation axis", "0, 0, 1", Patterns::List(Patterns::Double(), 3, 3),
+                        "rotation: the axis (3D; in 2D the rotation is in the plane)");
       prm.declare_entry("steps per increment", "2000", Patterns::Integer(1), "strain path: DEM steps per increment");
       prm.declare_entry("cell deformation", "I + strain", Patterns::Selection("I + strain|exp(strain)"),
                         "strain path: the cell is driven to F = I + eps, or to exp(eps) (det F = exp(tr eps)); "
@@ -189,6 +205,15 @@ namespace
         strain_tensor.push_back(std::stod(v));
       increments                                  = prm.get_integer("increments");
       strain_path_file                            = prm.get("strain path file");
+      deformation_path_file                       = prm.get("deformation path file");
+      velocity_gradient.clear();
+      for (const auto &v : dealii::Utilities::split_string_list(prm.get("velocity gradient")))
+        velocity_gradient.push_back(std::stod(v));
+      duration       = prm.get_double("duration");
+      rotation_angle = prm.get_double("rotation angle");
+      rotation_axis.clear();
+      for (const auto &v : dealii::Utilities::split_string_list(prm.get("rotation axis")))
+        rotation_axis.push_back(std::stod(v));
       rve_parameters.loading_steps                = prm.get_integer("steps per increment");
       rve_parameters.exponential_map              = prm.get("cell deformation") == "exp(strain)";
       rve_parameters.unbalanced_tolerance         = prm.get_double("unbalanced force tolerance");
@@ -221,6 +246,17 @@ namespace
           require(loading.confining_pressure > 0, "confining pressure", loading.confining_pressure,
                   "> 0 Pa for the " + program + " program");
       });
+      if (program == "deformation path" && deformation_path_file.empty())
+        throw InputError("parameter 'deformation path file' (subsection Loading) is needed for the deformation path program");
+      if (program == "velocity gradient")
+        require(duration > 0 && std::isfinite(duration), "duration", duration, "> 0 s for the velocity gradient program");
+      if (program == "rotation")
+        {
+          require(std::abs(rotation_angle) / increments < 180, "rotation angle", rotation_angle,
+                  "below 180 degrees per increment");
+          require(Eigen::Vector3d(rotation_axis[0], rotation_axis[1], rotation_axis[2]).norm() > 0, "rotation axis",
+                  0.0, "not zero");
+        }
     }
   };
 
@@ -357,8 +393,15 @@ namespace
                            "lower the time step");
 
     std::ostringstream csv;
+    bool full_deformation = false; // the programs of full deformation gradients: Hencky strain, rotation
+    with_loading_program(rp.program, [&](auto chosen) {
+      full_deformation = drives_deformation_gradient<decltype(chosen)>::value;
+    });
     csv << "# fe2dem-rve " << rp.program << ", " << dim << "D; stress tension positive (Pa), strain = "
-        << (rp.rve_parameters.exponential_map ? "log(sym F)" : "sym(F) - I") << ";\n"
+        << (full_deformation                  ? "log V = log(F F^T)/2 (Hencky, Eulerian)"
+            : rp.rve_parameters.exponential_map ? "log(sym F)"
+                                                : "sym(F) - I")
+        << "; rotation = R of F = R U (" << (dim == 2 ? "angle, rad" : "rotation vector: axis times angle, rad") << ");\n"
         << "# p = -tr(sigma)/" << dim << ", q = " << (dim == 3 ? "sqrt(3/2 s:s)" : "sqrt(2 s:s)")
         << ", ev = tr(strain) (positive in dilation; small-strain), volume_ratio = det F = V/V0 (any strain)\nstep,time";
     for (int a = 0; a < dim; ++a)
@@ -368,13 +411,15 @@ namespace
       for (int b = a; b < dim; ++b)
         csv << ",sigma_" << "xyz"[a] << "xyz"[b];
     csv << ",p,q,ev,Z,Zm,packing_fraction,unbalanced,kinetic_energy,kinetic_to_elastic,inertial_number,"
-           "sliding_fraction,volume_ratio,unbalanced_torque\n";
+           "sliding_fraction,volume_ratio,unbalanced_torque"
+        << (dim == 2 ? ",rotation\n" : ",rotation_x,rotation_y,rotation_z\n");
     double d_mean = 0.0; // mean diameter, for the inertial number
     for (double r : rve.particles().radius)
       d_mean += 2.0 * r / rve.n_particles();
     auto row = [&](unsigned long step) {
       const auto     d = rve.diagnostics();
-      const Mat<dim> eps = strain_of<dim>(rve.cell().deformation(), rp.rve_parameters.exponential_map);
+      const Mat<dim> F   = rve.cell().deformation();
+      const Mat<dim> eps = full_deformation ? hencky_strain<dim>(F) : strain_of<dim>(F, rp.rve_parameters.exponential_map);
       std::vector<double> values{rve.time()}; // the columns after step, in the header's order
       for (int a = 0; a < dim; ++a)
         for (int b = a; b < dim; ++b)
@@ -396,6 +441,15 @@ namespace
                      elastic > 0 ? d.kinetic_energy / elastic : 0.0, inertial,
                      d.n_contacts ? double(d.n_sliding) / d.n_contacts : 0.0, rve.cell().deformation().determinant(),
                      d.unbalanced_torque_ratio});
+      const Mat<dim> R = polar_rotation<dim>(F);
+      if constexpr (dim == 2)
+        values.push_back(std::atan2(R(1, 0), R(0, 0)));
+      else
+        {
+          const Eigen::AngleAxisd turn(R);
+          for (int a = 0; a < 3; ++a)
+            values.push_back(turn.angle() * turn.axis()[a] + 0.0);
+        }
       // no non-finite number is written as a result (issue 28, 2): the run stops, rve.csv ends before it
       for (std::size_t k = 0; k < values.size(); ++k)
         if (!std::isfinite(values[k]))
@@ -440,8 +494,39 @@ namespace
     });
     if (increments) // the strain path
       {
-        std::vector<Mat<dim>> targets;
-        if (!rp.strain_path_file.empty())
+        std::vector<Mat<dim>> targets; // strains, or deformation gradients F for the programs of F
+        auto values_of = [&](const std::vector<double> &v, const char *name) {
+          if (v.size() != dim * dim)
+            throw InputError("parameter '" + std::string(name) + "' needs " + std::to_string(dim * dim) + " values for a " +
+                             std::to_string(dim) + "D run, found " + std::to_string(v.size()));
+          Mat<dim> m;
+          for (int a = 0; a < dim; ++a)
+            for (int b = 0; b < dim; ++b)
+              m(a, b) = v[a * dim + b];
+          return m;
+        };
+        if (rp.program == "deformation path")
+          targets = read_deformation_path_file<dim>(rp.deformation_path_file);
+        else if (rp.program == "velocity gradient") // F = exp(L t) (dF/dt = L F)
+          {
+            const Mat<dim> L = values_of(rp.velocity_gradient, "velocity gradient");
+            for (unsigned k = 1; k <= rp.increments; ++k)
+              targets.push_back(Mat<dim>(L * (rp.duration * k / rp.increments)).exp());
+          }
+        else if (rp.program == "rotation") // F = exp(theta [axis]x), Rodrigues' rotation
+          {
+            Mat<dim> W = Mat<dim>::Zero();
+            if constexpr (dim == 2)
+              W << 0, -1, 1, 0;
+            else
+              {
+                const Vec<3> a = Vec<3>(rp.rotation_axis[0], rp.rotation_axis[1], rp.rotation_axis[2]).normalized();
+                W << 0, -a[2], a[1], a[2], 0, -a[0], -a[1], a[0], 0;
+              }
+            for (unsigned k = 1; k <= rp.increments; ++k)
+              targets.push_back(Mat<dim>(W * (rp.rotation_angle * M_PI / 180.0 * k / rp.increments)).exp());
+          }
+        else if (!rp.strain_path_file.empty())
           targets = read_strain_path_file<dim>(rp.strain_path_file);
         else
           {
@@ -498,9 +583,11 @@ namespace
           DemSystem<dim, Law> state = driver.committed();
           mandel_row(k, "affine", state.affine_stiffness());
           const auto network = network_tangent(state);
-          if (network.ok) // the cell goes to F = I + eps (exp(eps): the same to first order, F = I taken)
+          // the cell goes to F = I + eps (exp(eps): the same to first order, F = I taken); the programs of F
+          // are probed by spatial strains, F -> (I + e) F
+          if (network.ok)
             mandel_row(k, "relaxed",
-                       strain_tangent<dim>(network.relaxed, rp.rve_parameters.exponential_map
+                       strain_tangent<dim>(network.relaxed, rp.rve_parameters.exponential_map || full_deformation
                                                               ? Mat<dim>::Identity()
                                                               : state.cell().deformation()));
           else
@@ -514,7 +601,10 @@ namespace
               Mat<dim> e = Mat<dim>::Zero();
               e(c, d) = e(d, c) = h;
               const Mat<dim> strain = k == 0 ? Mat<dim>(Mat<dim>::Zero()) : targets[k - 1];
-              const auto     plus = driver.probe(strain + e), minus = driver.probe(strain - e);
+              const Mat<dim> F_k    = k == 0 ? Mat<dim>(Mat<dim>::Identity()) : targets[k - 1];
+              const Mat<dim> I      = Mat<dim>::Identity();
+              const auto     plus   = full_deformation ? driver.probe_deformation((I + e) * F_k) : driver.probe(strain + e);
+              const auto     minus  = full_deformation ? driver.probe_deformation((I - e) * F_k) : driver.probe(strain - e);
               if (plus.status == RveStatus::failed || minus.status == RveStatus::failed)
                 {
                   std::printf("  increment %u: a tangent probe failed (%s)\n", k,
@@ -539,11 +629,13 @@ namespace
         if (rp.particle_files_every)
           snapshot(0);
         unsigned long total = 0, apart = 0, unrelaxed = 0;
-        std::printf("loading: strain path in %u increments%s ...\n", n_increments,
-                    rp.strain_path_file.empty() ? "" : (" from " + rp.strain_path_file).c_str());
+        const std::string table = full_deformation ? rp.deformation_path_file : rp.strain_path_file;
+        std::printf("loading: %s in %u increments%s ...\n", rp.program.c_str(), n_increments,
+                    table.empty() || (full_deformation && rp.program != "deformation path") ? "" : (" from " + table).c_str());
         for (unsigned k = 1; k <= n_increments; ++k)
           {
-            const auto response = driver.apply_strain(targets[k - 1]);
+            const auto response =
+              full_deformation ? driver.apply_deformation(targets[k - 1]) : driver.apply_strain(targets[k - 1]);
             if (response.status == RveStatus::failed)
               throw SimulationError("increment " + std::to_string(k) + ": " + response.message);
             driver.commit();

@@ -6,8 +6,11 @@
 
 namespace fe2dem::micro
 {
-  template <int dim>
-  std::vector<Mat<dim>> read_strain_path(std::istream &in, const std::string &source)
+  namespace
+  {
+    /// The rows of a table of dim x dim matrices: strains (|eps| < 1) or deformation gradients (det > 0).
+    template <int dim>
+    std::vector<Mat<dim>> read_matrix_table(std::istream &in, const std::string &source, bool deformation)
   {
     std::vector<Mat<dim>> path;
     std::string           line;
@@ -45,23 +48,49 @@ namespace fe2dem::micro
         first_data_line = false;
         if (values.size() != dim * dim)
           throw InputError(source + ":" + std::to_string(number) + ": expected " + std::to_string(dim * dim) +
-                           " strain components (row by row), got " + std::to_string(values.size()));
+                           (deformation ? " components of F" : " strain components") + " (row by row), got " +
+                           std::to_string(values.size()));
         Mat<dim> e;
         for (int a = 0; a < dim; ++a)
           for (int b = 0; b < dim; ++b)
             {
               const double v = values[a * dim + b];
-              if (!std::isfinite(v) || std::abs(v) >= 1)
-                throw InputError(source + ":" + std::to_string(number) + ": strain component " +
+              if (!std::isfinite(v) || (!deformation && std::abs(v) >= 1))
+                throw InputError(source + ":" + std::to_string(number) + (deformation ? ": component " : ": strain component ") +
                                  std::to_string(a * dim + b + 1) + " = " + std::to_string(v) +
-                                 " is not a small strain (finite, |eps| < 1)");
+                                 (deformation ? " is not finite" : " is not a small strain (finite, |eps| < 1)"));
               e(a, b) = v;
             }
+        if (deformation && !(e.determinant() > 0.0))
+          throw InputError(source + ":" + std::to_string(number) + ": det F = " + std::to_string(e.determinant()) +
+                           " (a deformation gradient keeps the cell's orientation: det F > 0)");
         path.push_back(e);
       }
     if (path.empty())
-      throw InputError(source + ": the strain path table has no rows");
+      throw InputError(source + (deformation ? ": the deformation path table has no rows" : ": the strain path table has no rows"));
     return path;
+  }
+  } // namespace
+
+  template <int dim>
+  std::vector<Mat<dim>> read_strain_path(std::istream &in, const std::string &source)
+  {
+    return read_matrix_table<dim>(in, source, false);
+  }
+
+  template <int dim>
+  std::vector<Mat<dim>> read_deformation_path(std::istream &in, const std::string &source)
+  {
+    return read_matrix_table<dim>(in, source, true);
+  }
+
+  template <int dim>
+  std::vector<Mat<dim>> read_deformation_path_file(const std::string &path)
+  {
+    std::ifstream in(path);
+    if (!in)
+      throw InputError("cannot open the deformation path table '" + path + "'");
+    return read_deformation_path<dim>(in, path);
   }
 
   template <int dim>
@@ -76,5 +105,9 @@ namespace fe2dem::micro
   template std::vector<Mat<2>> read_strain_path<2>(std::istream &, const std::string &);
   template std::vector<Mat<3>> read_strain_path<3>(std::istream &, const std::string &);
   template std::vector<Mat<2>> read_strain_path_file<2>(const std::string &);
+  template std::vector<Mat<2>> read_deformation_path<2>(std::istream &, const std::string &);
+  template std::vector<Mat<3>> read_deformation_path<3>(std::istream &, const std::string &);
+  template std::vector<Mat<2>> read_deformation_path_file<2>(const std::string &);
+  template std::vector<Mat<3>> read_deformation_path_file<3>(const std::string &);
   template std::vector<Mat<3>> read_strain_path_file<3>(const std::string &);
 } // namespace fe2dem::micro

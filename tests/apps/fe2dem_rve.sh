@@ -192,4 +192,65 @@ sed "s|$work/table.csv|$work/bad_table.csv|" "$work/table.prm" > "$work/bad_tabl
 out=$("$exe" "$work/bad_table.prm" 2>&1); rc=$?
 [ $rc -eq 1 ] || fail "bad table: exit code $rc"
 echo "$out" | grep -q "bad_table.csv:1: expected 4 strain components" || fail "bad table message: $out"
+# Full deformation gradients (issue 27): the example's shear-then-turn table against the same table with
+# the turn left out, and the rotation program in 3D against an angle of 0, each sigma = Q sigma_0 Q^T to
+# 1e-9; the rotation column gives the angle; a row with det F <= 0 is refused naming the line.
+root=$(cd "$prm_dir/../.." && pwd)
+sed -e 's/set number of particles = 400/set number of particles = 100/' -e "s|prm/rve/shear_then_turn_2d.csv|$root/prm/rve/shear_then_turn_2d.csv|" \
+    -e "s|output/rve/shear_then_turn_2d|$work/turn|" "$prm_dir/shear_then_turn_2d.prm" > "$work/turn.prm"
+head -5 "$root/prm/rve/shear_then_turn_2d.csv" > "$work/held.csv"
+for k in 1 2 3 4; do sed -n 5p "$root/prm/rve/shear_then_turn_2d.csv" >> "$work/held.csv"; done
+sed -e "s|$root/prm/rve/shear_then_turn_2d.csv|$work/held.csv|" -e "s|$work/turn|$work/held|" "$work/turn.prm" > "$work/held.prm"
+sed -e 's/set dimension           = 2/set dimension = 3/' -e 's/set program               = deformation path/set program = rotation\n  set rotation axis = 1, 2, 2\n  set increments = 2/' \
+    -e 's/set thickness = 2e-3//' -e "s|$work/turn|$work/rot3|" "$work/turn.prm" > "$work/rot3.prm"
+sed -e 's/set rotation axis = 1, 2, 2/set rotation axis = 1, 2, 2\n  set rotation angle = 0/' -e "s|$work/rot3|$work/rot3_0|" "$work/rot3.prm" > "$work/rot3_0.prm"
+for case in turn held rot3 rot3_0; do
+  "$exe" "$work/$case.prm" > "$work/$case.txt" 2>&1 || fail "$case: $(tail -3 "$work/$case.txt")"
+done
+python3 - "$work" <<'PY' || fail "a turned RVE does not answer the turned stress"
+import csv, math, os, sys
+work = sys.argv[1]
+def last(name):
+    rows = list(csv.DictReader(l for l in open(os.path.join(work, name, "rve.csv")) if not l.startswith("#")))
+    return rows[-1]
+def stress(r, dim):  # the csv holds sigma_ab for a <= b
+    return [[float(r["sigma_" + "xyz"[min(i, j)] + "xyz"[max(i, j)]]) for j in range(dim)] for i in range(dim)]
+def turn(k, t):  # Rodrigues: the rotation by t about the unit axis k
+    K = [[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]]
+    KK = [[sum(K[i][m] * K[m][j] for m in range(3)) for j in range(3)] for i in range(3)]
+    return [[(i == j) + math.sin(t) * K[i][j] + (1 - math.cos(t)) * KK[i][j] for j in range(3)] for i in range(3)]
+angle = 40 * math.pi / 180
+for turned, held, dim, axis in (("turn", "held", 2, (0, 0, 1)), ("rot3", "rot3_0", 3, (1 / 3, 2 / 3, 2 / 3))):
+    a, b = last(turned), last(held)
+    Q = [row[:dim] for row in turn(axis, angle)[:dim]]
+    if dim == 2:  # the polar rotation: the shear's own (-gamma/2) and the turn
+        assert abs(float(a["rotation"]) - float(b["rotation"]) - angle) < 1e-12, (a["rotation"], b["rotation"])
+    else:
+        w = [float(a["rotation_" + c]) for c in "xyz"]
+        assert max(abs(w[i] - angle * axis[i]) for i in range(3)) < 1e-12, w
+    s, s0 = stress(a, dim), stress(b, dim)
+    expected = [[sum(Q[i][m] * s0[m][n] * Q[j][n] for m in range(dim) for n in range(dim)) for j in range(dim)] for i in range(dim)]
+    error = math.sqrt(sum((s[i][j] - expected[i][j]) ** 2 for i in range(dim) for j in range(dim)))
+    scale = math.sqrt(sum(v * v for row in s0 for v in row))
+    assert abs(s0[0][1]) > 1e-3 * scale or dim == 3, "the sheared stress is not anisotropic"
+    assert error < 1e-9 * scale, (turned, error / scale)
+    print(turned, "turned by 40 degrees: |sigma - Q sigma_0 Q^T| / |sigma_0| = %.2g" % (error / scale))
+PY
+# a constant velocity gradient of simple shear, gamma = 10/s x 1 ms = 0.01: the polar rotation of F = I +
+# gamma e_x e_y is -atan(gamma / 2), the volume kept, log V_xy = asinh(gamma / 2) / sqrt(1 + gamma^2 / 4)
+sed -e 's/set program               = deformation path/set program = velocity gradient\n  set velocity gradient = 0, 10, 0, 0\n  set duration = 1e-3\n  set increments = 2/' \
+    -e "s|$work/turn|$work/shear|" "$work/turn.prm" > "$work/shear.prm"
+"$exe" "$work/shear.prm" > "$work/shear.txt" 2>&1 || fail "velocity gradient: $(tail -3 "$work/shear.txt")"
+python3 - "$work/shear/rve.csv" <<'PY' || fail "the velocity gradient program's F is not exp(L t)"
+import csv, math, sys
+r = list(csv.DictReader(l for l in open(sys.argv[1]) if not l.startswith("#")))[-1]
+assert abs(float(r["rotation"]) + math.atan(0.005)) < 1e-12, r["rotation"]
+assert abs(float(r["volume_ratio"]) - 1) < 1e-12, r["volume_ratio"]
+assert abs(float(r["eps_xy"]) - math.asinh(0.005) / math.sqrt(1 + 0.005 ** 2)) < 1e-12, r["eps_xy"]
+PY
+printf '1, 0, 0, 1\n0, 1, 1, 0\n' > "$work/flip.csv"
+sed "s|$root/prm/rve/shear_then_turn_2d.csv|$work/flip.csv|" "$work/turn.prm" > "$work/flip.prm"
+out=$("$exe" "$work/flip.prm" 2>&1); rc=$?
+[ $rc -eq 1 ] || fail "det F < 0: exit code $rc"
+echo "$out" | grep -q "flip.csv:2: det F = -1" || fail "det F < 0 not named: $out"
 echo "fe2dem-rve command line: all checks passed"

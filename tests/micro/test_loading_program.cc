@@ -11,7 +11,8 @@ using namespace fe2dem::micro::testing;
 
 TEST(LoadingPrograms, RegistryNamesEveryProgramAndRejectsOthers)
 {
-  EXPECT_EQ(loading_program_names(), "none|isotropic compression|triaxial|simple shear|constant volume shear|strain path");
+  EXPECT_EQ(loading_program_names(), "none|isotropic compression|triaxial|simple shear|constant volume shear|strain path|"
+            "deformation path|velocity gradient|rotation");
   EXPECT_NE(loading_program_descriptions().find("constant volume shear: isochoric"), std::string::npos);
   EXPECT_TRUE(with_loading_program("strain path", [](auto p) { return decltype(p)::increments; }));
   try

@@ -43,6 +43,30 @@ TEST(StrainPathTable, RejectionsNameTheLine)
   EXPECT_THROW(read_strain_path_file<2>("/nonexistent/path.csv"), InputError);
 }
 
+TEST(DeformationPathTable, KeepsFullGradientsAndRefusesAFlippedCell)
+{
+  // rows are F itself, not symmetrised and not bounded by 1; det F <= 0 is refused naming the line
+  std::istringstream in("F_xx F_xy F_yx F_yy\n0, -1, 1, 0  # a quarter turn\n2, 0.5, 0, 1\n");
+  const auto path = read_deformation_path<2>(in, "F.csv");
+  ASSERT_EQ(path.size(), 2u);
+  EXPECT_EQ(path[0](0, 1), -1.0);
+  EXPECT_EQ(path[0](1, 0), 1.0);
+  EXPECT_EQ(path[1](0, 0), 2.0);
+  for (const std::string bad : {"1, 0, 0, 1\n1, 0, 0, -1\n", "1, 0, 0, 1\n0, 0, 0, 0\n", "1, 0, 0, 1\nnan, 0, 0, 1\n"})
+    {
+      std::istringstream b(bad);
+      try
+        {
+          read_deformation_path<2>(b, "F.csv");
+          FAIL() << "accepted: " << bad;
+        }
+      catch (const InputError &e)
+        {
+          EXPECT_NE(std::string(e.what()).find("F.csv:2:"), std::string::npos) << e.what();
+        }
+    }
+}
+
 TEST(ParticleFiles, VtuListsEveryParticleAndTheCellCorners)
 {
   Particles<2> p;

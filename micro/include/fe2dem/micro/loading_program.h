@@ -153,7 +153,37 @@ namespace fe2dem::micro
         return [H0](DemSystem<dim, Law> &, unsigned long) { return H0; }; // not driven by steps
       }
     };
+
+    /// The programs of full deformation gradients (issue 27): increments as the strain path, each cell
+    /// target F reached along the constant velocity gradient from the committed one (Rve::apply_deformation),
+    /// F not symmetrised, so that rotations are imposed; fe2dem-rve computes the targets.
+    template <const char *const &name_, const char *const &description_>
+    struct DeformationProgram : StrainPath
+    {
+      static constexpr const char *name = name_, *description = description_;
+      static constexpr bool        deformation_gradient = true;
+    };
+    inline constexpr const char *deformation_path_name = "deformation path";
+    inline constexpr const char *deformation_path_description =
+      "the full deformation gradients F of a table (deformation path file), in increments as the strain path";
+    inline constexpr const char *velocity_gradient_name = "velocity gradient";
+    inline constexpr const char *velocity_gradient_description =
+      "F = exp(L t) for the constant velocity gradient L held for 'duration', in increments";
+    inline constexpr const char *rotation_name = "rotation";
+    inline constexpr const char *rotation_description =
+      "a rigid rotation F = exp(W t) by 'rotation angle' about 'rotation axis', in increments";
+    using DeformationPath  = DeformationProgram<deformation_path_name, deformation_path_description>;
+    using VelocityGradient = DeformationProgram<velocity_gradient_name, velocity_gradient_description>;
+    using Rotation         = DeformationProgram<rotation_name, rotation_description>;
   } // namespace programs
+
+  /// Whether a program drives full deformation gradients (apply_deformation) rather than strains.
+  template <class Program, class = void>
+  struct drives_deformation_gradient : std::false_type
+  {};
+  template <class Program>
+  struct drives_deformation_gradient<Program, std::void_t<decltype(Program::deformation_gradient)>> : std::true_type
+  {};
 
   /// The mixed control of a servo-driven program (a static control<dim>(settings)), whose stress targets
   /// the end of the program is checked against; none (no stress controlled) for the others.
@@ -192,7 +222,8 @@ namespace fe2dem::micro
 
   /// The registry, in the order of the prm selection.
   using LoadingPrograms = std::tuple<programs::None, programs::IsotropicCompression, programs::Triaxial,
-                                     programs::SimpleShear, programs::ConstantVolumeShear, programs::StrainPath>;
+                                     programs::SimpleShear, programs::ConstantVolumeShear, programs::StrainPath,
+                                     programs::DeformationPath, programs::VelocityGradient, programs::Rotation>;
 
   /// "none|isotropic compression|...", for the prm selection.
   inline std::string loading_program_names() { return registry_names<LoadingPrograms>(); }

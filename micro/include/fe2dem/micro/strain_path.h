@@ -18,4 +18,11 @@ namespace fe2dem::micro
   /// The same from a file; throws InputError if it cannot be opened.
   template <int dim>
   std::vector<Mat<dim>> read_strain_path_file(const std::string &path);
+
+  /// A table of full deformation gradients F (H = F H0; not symmetrised), one row per increment in the
+  /// layout of the strain table; each row finite with det F > 0.
+  template <int dim>
+  std::vector<Mat<dim>> read_deformation_path(std::istream &in, const std::string &source);
+  template <int dim>
+  std::vector<Mat<dim>> read_deformation_path_file(const std::string &path);
 } // namespace fe2dem::micro
