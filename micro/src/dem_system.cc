@@ -735,6 +735,7 @@ namespace fe2dem::micro
     const bool     co_rotate = !(w_cell_next == RotationTraits<dim>::zero());
     const Mat<dim> R_step    = co_rotate ? cayley_rotation(w_cell_next, dt) : Mat<dim>(Mat<dim>::Identity());
     const Mat<dim> R_half    = co_rotate ? cayley_rotation(w_cell_next, 0.5 * dt) : Mat<dim>(Mat<dim>::Identity());
+    const Mat<dim> to_s_half = H_mid_inv * R_half; // ds = dt H_mid^-1 R_half v~
     // Cundall's damping acts per component: in the axes of the cell turned by the rotation R of the polar
     // decomposition F = R U of its deformation, so that it is objective (issue 27); R = I, and the
     // global axes, for a symmetric F
@@ -776,7 +777,7 @@ namespace fe2dem::micro
           if (damped)
             local_dissipation -= (f - f_contact).dot(0.5 * (v_old + v_new)) * dt;
         if (co_rotate)
-          p_.s[i] += dt * (H_mid_inv * (R_half * v_new)), v_new = R_step * v_new;
+          p_.s[i] += dt * (to_s_half * v_new), v_new = R_step * v_new;
         else
           p_.s[i] += dt * (H_mid_inv * v_new); // s' = H^{-1} v~ (x = H s, x' = L x + v~)
         const Vec<dim> x_new = H_next * p_.s[i];
