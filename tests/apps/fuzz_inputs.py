@@ -16,7 +16,7 @@ env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIR
 INVALID = ["nan", "inf", "-inf", "garbage", "", "1e400", "--1", "1..2"]  # never a valid number
 ODD = ["-1", "0", "1e300", "-1e300", "1e-300", "3.5", "-0", "7", "1e6"]  # may be valid: no crash, no NaN
 STRING_ENTRIES = {"folder", "file", "mesh file", "checkpoint", "strain path file", "material point",
-                  "function constants"}
+                  "function constants", "deformation path file"}
 ENTRY = re.compile(r"^(\s*set\s+)([^=]+?)(\s*=\s*)([^#]*?)(\s*(#.*)?)$")
 NUMBER = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
 
@@ -104,13 +104,24 @@ else:
             failures.append("fe2dem --check %s: %s: no verdict for %s" % (case, what, name))
         judge("fe2dem --check " + case, what, refuse, 0 if ok else 1, out, allowed=(0, 1))
 
-# 2. fe2dem-rve on a small biaxial case (30 disks to 0.2 % strain: a fraction of a second a run)
+# 2. fe2dem-rve on a small biaxial case (30 disks to 0.2 % strain: a fraction of a second a run) and a
+# strain path of 2 increments with probed tangents, each with every entry written out (the parameters.prm
+# it echoes), so that every parameter fe2dem-rve reads is fuzzed
 base = open(os.path.join(prm_dir, "rve", "biaxial_2d.prm")).read()
 base = base.replace("set number of particles = 400", "set number of particles = 30")
 base = base.replace("set target strain      = 0.1", "set target strain      = 0.002")
 base = re.sub(r"set folder = .*", "set folder = %s/rve" % work, base)
+open(os.path.join(work, "rve.prm"), "w").write(base)
+rc, out = run([rve, "rve.prm"], 60)
+assert rc == 0, out
+full = open(os.path.join(work, "rve", "parameters.prm")).read()
+path = re.sub(r"set program( *)= triaxial", r"set program\1= strain path", full)
+path = re.sub(r"set tangents( *)= network", r"set tangents\1= network and probes", path)
+path = re.sub(r"set increments( *)= 10", r"set increments\1= 2", path)
+path = re.sub(r"set steps per increment( *)= 2000", r"set steps per increment\1= 200", path)
+assert path != full
 for k in range(n_mutations // 3):
-    lines, what, refuse = mutate(base.split("\n"))
+    lines, what, refuse = mutate((full if k % 2 == 0 else path).split("\n"))
     open(os.path.join(work, "rve.prm"), "w").write("\n".join(lines))
     subprocess.run(["rm", "-rf", os.path.join(work, "rve")])
     rc, out = run([rve, "rve.prm"], 60)
@@ -118,6 +129,7 @@ for k in range(n_mutations // 3):
 
 # 3. packing files: the prepared packing of the base case with a number, a count or a line damaged
 open(os.path.join(work, "rve.prm"), "w").write(base)
+subprocess.run(["rm", "-rf", os.path.join(work, "rve")])
 rc, out = run([rve, "rve.prm"], 60)
 assert rc == 0, out
 packing = open(os.path.join(work, "rve", "prepared_packing.txt")).read().split("\n")
