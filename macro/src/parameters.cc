@@ -306,7 +306,7 @@ namespace fe2dem::macro
     prm.declare_entry("type", "direct", Patterns::Selection("direct|cg amg"),
                       "direct: Trilinos Amesos (KLU), for small problems; cg amg: conjugate gradients with Trilinos "
                       "ML algebraic multigrid (rigid-body modes as near-null space), for large ones");
-    prm.declare_entry("relative tolerance", "1e-10", Patterns::Double(0), "cg amg: residual reduction");
+    prm.declare_entry("relative tolerance", "1e-10", Patterns::Double(0), "cg amg: residual reduction, (0, 1)");
     prm.declare_entry("maximum iterations", "5000", Patterns::Integer(1), "cg amg: iterations before the step is cut");
     prm.leave_subsection();
   }
@@ -318,6 +318,9 @@ namespace fe2dem::macro
     relative_tolerance = prm.get_double("relative tolerance");
     maximum_iterations = prm.get_integer("maximum iterations");
     prm.leave_subsection();
+    // 0 is never reached and a reduction of 1 or more returns at once (issue 28: both passed --check)
+    base::require(relative_tolerance > 0 && relative_tolerance < 1, "Linear solver/relative tolerance",
+                  relative_tolerance, "in (0, 1)");
   }
 
   void OutputParameters::declare(ParameterHandler &prm)
