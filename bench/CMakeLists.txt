@@ -6,3 +6,6 @@ target_link_libraries(fe2dem-study-stress-at-rest PRIVATE fe2dem_micro)
 # Issue 25: the relaxed network tangent's cost against one FD probe.
 add_executable(fe2dem-bench-network-tangent network_tangent_cost.cc)
 target_link_libraries(fe2dem-bench-network-tangent PRIVATE fe2dem_micro)
+# Issue 29: where the explicit integration goes unstable against the critical time step estimate.
+add_executable(fe2dem-study-time-step time_step_stability.cc)
+target_link_libraries(fe2dem-study-time-step PRIVATE fe2dem_micro)

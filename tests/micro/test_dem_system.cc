@@ -598,6 +598,43 @@ TEST(Failures, UnstableTimeStepEndsInARunawayReportNotInNaN)
     }
 }
 
+namespace
+{
+  /// Servo compaction of a prepared frictional packing from 100 kPa to 1 MPa at dt = ratio x the critical
+  /// time step estimate, the check switched off: the engine's report, or "" when it stays stable.
+  template <int dim>
+  std::string compaction_at(double ratio)
+  {
+    auto s = dense_packing<dim>(dim == 2 ? 150 : 100, 1e5, 0.5, 31, false, 0.0);
+    s.zero_velocities();
+    s.compute_forces();
+    s.set_time_step_unchecked(ratio * s.critical_time_step());
+    s.reset_energy_balance();
+    CompactionParameters cp;
+    cp.target_pressure = 1e6, cp.max_steps = 8000;
+    try
+      {
+        compress_isotropic(s, cp);
+      }
+    catch (const SimulationError &e)
+      {
+        return e.what();
+      }
+    return "";
+  }
+} // namespace
+
+TEST(Failures, TheCriticalTimeStepEstimateIsConservativeAndInstabilityIsReported)
+{
+  // issue 29, 1 (bench/time_step_stability.cc measures the real limit: 1.32-1.35 x the estimate for these
+  // packings): at the safety factor's 0.9 x the estimate a compaction is stable; at 2 x it blows up and
+  // the run stops with the runaway named, never a NaN written
+  EXPECT_EQ(compaction_at<2>(0.9), "");
+  EXPECT_EQ(compaction_at<3>(0.9), "");
+  for (const std::string report : {compaction_at<2>(2.0), compaction_at<3>(2.0)})
+    EXPECT_NE(report.find("runaway kinetic energy"), std::string::npos) << report;
+}
+
 TEST(SceneFeatures, FrictionlessScenesDoNotIntegrateRotations)
 {
   // mu = 0 and no rolling resistance: no torque pass, angular velocities are left untouched.

@@ -136,6 +136,9 @@ namespace fe2dem::micro
     void                       set_law_parameters(const LawParameters &law);
     const IntegrationParameters &integration_parameters() const { return integration_; }
     void                       set_local_damping(double alpha);
+    /// Sets the time step WITHOUT the critical time step check: for the stability study of issue 29 only
+    /// (bench/time_step_stability.cc, which says so in its output); runs use the checked parameter.
+    void set_time_step_unchecked(double dt) { integration_.time_step = dt; }
     /// Velocity gradient applied over the last step (H_{n+1} - H_n) H_{n+1/2}^{-1} / dt.
     const Mat<dim>            &velocity_gradient() const { return L_; }
 
