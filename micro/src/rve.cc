@@ -87,25 +87,18 @@ namespace fe2dem::micro
   }
 
   template <int dim, class Law>
-  RveResponse<dim> Rve<dim, Law>::drive(DemSystem<dim, Law> &system, const Mat<dim> &strain) const
+  template <class Path>
+  RveResponse<dim> Rve<dim, Law>::drive_along(DemSystem<dim, Law> &system, const Mat<dim> &F_target, Path path) const
   {
     RveResponse<dim> response;
-    if (!strain.allFinite())
-      {
-        response.message = "the requested strain is not finite";
-        return response;
-      }
     try
       {
-        const Mat<dim> H0       = system.cell().reference_matrix();
-        const Mat<dim> F_start  = system.cell().deformation();
-        const Mat<dim> F_target = deformation_for<dim>(strain, parameters_.exponential_map);
-        const auto     n        = parameters_.steps_for((F_target - F_start).cwiseAbs().maxCoeff(), system.time_step());
+        const Mat<dim> H0      = system.cell().reference_matrix();
+        const Mat<dim> F_start = system.cell().deformation();
+        const auto     F_at    = path(F_start); // F(t/T), evaluated from the path, never accumulated
+        const auto     n = parameters_.steps_for((F_target - F_start).cwiseAbs().maxCoeff(), system.time_step());
         for (unsigned long k = 1; k <= n; ++k)
-          {
-            const Mat<dim> F = F_start + (static_cast<double>(k) / n) * (F_target - F_start);
-            system.step(F * H0);
-          }
+          system.step(F_at(static_cast<double>(k) / n) * H0);
         response.steps = n;
         relax_into(system, response);
       }
@@ -116,6 +109,38 @@ namespace fe2dem::micro
         response.message = e.what();
       }
     return response;
+  }
+
+  template <int dim, class Law>
+  RveResponse<dim> Rve<dim, Law>::drive(DemSystem<dim, Law> &system, const Mat<dim> &strain) const
+  {
+    if (!strain.allFinite())
+      {
+        RveResponse<dim> response;
+        response.message = "the requested strain is not finite";
+        return response;
+      }
+    const Mat<dim> F_target = deformation_for<dim>(strain, parameters_.exponential_map);
+    return drive_along(system, F_target, [&](const Mat<dim> &F_start) {
+      return [F_start, F_target](double t) { return Mat<dim>(F_start + t * (F_target - F_start)); };
+    });
+  }
+
+  template <int dim, class Law>
+  RveResponse<dim> Rve<dim, Law>::drive_deformation(DemSystem<dim, Law> &system, const Mat<dim> &F_target) const
+  {
+    return drive_along(system, F_target, [&](const Mat<dim> &F_start) {
+      const Mat<dim> dF = F_target * F_start.inverse();
+      if (!F_target.allFinite() || !(dF.determinant() > 0.0))
+        throw SimulationError("the requested deformation gradient is not finite or does not keep the cell's "
+                              "orientation (det F F_c^-1 <= 0)");
+      // log of the increment (Eigen's inverse scaling and squaring); a rotation by pi has none that is real
+      const Mat<dim> G = dF.log();
+      if (!G.allFinite() || (G.exp() - dF).norm() > 1e-10 * dF.norm())
+        throw SimulationError("the deformation gradient increment has no real logarithm (a rotation by 180 "
+                              "degrees or more in one increment?): use more increments");
+      return [F_start, G](double t) { return Mat<dim>(Mat<dim>(t * G).exp() * F_start); };
+    });
   }
 
   template <int dim, class Law>
@@ -136,65 +161,20 @@ namespace fe2dem::micro
   }
 
   template <int dim, class Law>
-  RveResponse<dim> Rve<dim, Law>::drive_deformation(DemSystem<dim, Law> &system, const Mat<dim> &F_target) const
-  {
-    RveResponse<dim> response;
-    try
-      {
-        const Mat<dim> H0      = system.cell().reference_matrix();
-        const Mat<dim> F_start = system.cell().deformation();
-        const Mat<dim> dF      = F_target * F_start.inverse();
-        if (!F_target.allFinite() || !(dF.determinant() > 0.0))
-          throw SimulationError("the requested deformation gradient is not finite or does not keep the cell's "
-                                "orientation (det F F_c^-1 <= 0)");
-        // log of the increment (Eigen's inverse scaling and squaring); a rotation by pi has none that is real
-        const Mat<dim> G = dF.log();
-        if (!G.allFinite() || (G.exp() - dF).norm() > 1e-10 * dF.norm())
-          throw SimulationError("the deformation gradient increment has no real logarithm (a rotation by 180 "
-                                "degrees or more in one increment?): use more increments");
-        const auto n = parameters_.steps_for((F_target - F_start).cwiseAbs().maxCoeff(), system.time_step());
-        for (unsigned long k = 1; k <= n; ++k)
-          {
-            const Mat<dim> Gk = (static_cast<double>(k) / n) * G;
-            system.step(Gk.exp() * F_start * H0);
-          }
-        response.steps = n;
-        relax_into(system, response);
-      }
-    catch (const std::exception &e)
-      {
-        response         = RveResponse<dim>{};
-        response.status  = RveStatus::failed;
-        response.message = e.what();
-      }
-    return response;
-  }
-
-  template <int dim, class Law>
-  RveResponse<dim> Rve<dim, Law>::apply_deformation(const Mat<dim> &F)
+  template <class Drive>
+  RveResponse<dim> Rve<dim, Law>::new_trial(Drive drive)
   {
     trial_              = committed_;
     has_trial_          = true;
-    const auto response = drive_deformation(trial_, F);
+    const auto response = drive(trial_);
     trial_failed_       = response.status == RveStatus::failed;
     return response;
-  }
-
-  template <int dim, class Law>
-  RveResponse<dim> Rve<dim, Law>::probe_deformation(const Mat<dim> &F) const
-  {
-    DemSystem<dim, Law> copy = committed_;
-    return drive_deformation(copy, F);
   }
 
   template <int dim, class Law>
   RveResponse<dim> Rve<dim, Law>::apply_strain(const Mat<dim> &strain)
   {
-    trial_              = committed_;
-    has_trial_          = true;
-    const auto response = drive(trial_, strain);
-    trial_failed_       = response.status == RveStatus::failed;
-    return response;
+    return new_trial([&](DemSystem<dim, Law> &s) { return drive(s, strain); });
   }
 
   template <int dim, class Law>
@@ -202,6 +182,19 @@ namespace fe2dem::micro
   {
     DemSystem<dim, Law> copy = committed_;
     return drive(copy, strain);
+  }
+
+  template <int dim, class Law>
+  RveResponse<dim> Rve<dim, Law>::apply_deformation(const Mat<dim> &F)
+  {
+    return new_trial([&](DemSystem<dim, Law> &s) { return drive_deformation(s, F); });
+  }
+
+  template <int dim, class Law>
+  RveResponse<dim> Rve<dim, Law>::probe_deformation(const Mat<dim> &F) const
+  {
+    DemSystem<dim, Law> copy = committed_;
+    return drive_deformation(copy, F);
   }
 
   template <int dim, class Law>

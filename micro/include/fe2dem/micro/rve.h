@@ -115,6 +115,13 @@ namespace fe2dem::micro
     RveResponse<dim> drive_deformation(DemSystem<dim, Law> &system, const Mat<dim> &F) const;
     /// The relaxation after the loading steps and the response it gives.
     void relax_into(DemSystem<dim, Law> &system, RveResponse<dim> &response) const;
+    /// The loading steps along path(F_start) (a function of t in (0, 1] giving F) to F_target, then the
+    /// relaxation; a failure (thrown by the path or the steps) is the response's status and message.
+    template <class Path>
+    RveResponse<dim> drive_along(DemSystem<dim, Law> &system, const Mat<dim> &F_target, Path path) const;
+    /// The trial as drive(trial) leaves it, from the committed state.
+    template <class Drive>
+    RveResponse<dim> new_trial(Drive drive);
 
     DemSystem<dim, Law> committed_, trial_;
     RveParameters       parameters_;
