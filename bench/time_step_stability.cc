@@ -2,15 +2,17 @@
 // the critical time step estimate that fe2dem refuses time steps by (DemSystem::critical_time_step,
 // dt_c = 2/omega_max (sqrt(1 + beta^2) - beta), omega_max^2 = 2 Z/dim k/m_min). For 2D and 3D, linear
 // and Hertz-Mindlin contacts, with rolling resistance and with viscous damping, dense and loose packings,
-// under compaction and under fast shear: each case is prepared at a stable step, then run at
-// dt = ratio x estimate with the check switched off (set_time_step_unchecked, said on stderr) until the
-// engine reports it (runaway kinetic energy or a non-finite state) or the phase ends. The smallest
-// unstable ratio is found by bisection in [0.1, 2] (to 1e-3). One CSV row per case on stdout.
-// usage: fe2dem-study-time-step [--quick]   (--quick: the first case of each dimension only)
+// under servo compaction (100 kPa to 1 MPa) and under fast constant-volume shear (10 % in 20000 steps):
+// each case is prepared at a stable step, then run at dt = ratio x estimate with the check switched off
+// (set_time_step_unchecked, said on stderr) until the engine reports it (runaway kinetic energy or a
+// non-finite state) or the phase ends. The smallest unstable ratio is found by bisection in [0.1, 2]
+// (to 4e-3). One CSV row per case on stdout; about 10 minutes for both dimensions on 2 cores.
+// usage: fe2dem-study-time-step [--quick] [--dim 2|3]   (--quick: the first case only)
 #include <fe2dem/micro/packing.h>
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 
@@ -24,7 +26,7 @@ namespace
     std::string name() const
     {
       return std::string(hertz ? "hertz" : "linear") + (rolling ? "+rolling" : "") + (viscous ? "+viscous" : "") +
-             (loose ? ",loose" : ",dense") + (shear ? ",fast shear" : ",compaction");
+             (loose ? " loose" : " dense") + (shear ? " fast shear" : " compaction");
     }
   };
 
@@ -53,10 +55,13 @@ namespace
     ip.time_step = 1e-7, ip.density = 2650, ip.thickness = thickness, ip.local_damping = 0.2;
     DemSystem<dim, Law> s(gas.cell, gas.x, gas.radius, law_of<Law>(c, c.loose ? 0.5 : 0.0), ip);
     s.compute_forces();
-    s.set_time_step_unchecked(0.5 * s.critical_time_step());
+    // the gas's estimate takes a Hertz overlap of 1 % of a radius, below that of the compacted packing
+    s.set_time_step_unchecked(0.3 * s.critical_time_step());
     CompactionParameters cp;
     cp.target_pressure = 1e5;
     compress_isotropic(s, cp);
+    s.compute_forces();
+    s.set_time_step_unchecked(0.5 * s.critical_time_step());
     s.set_law_parameters(law_of<Law>(c, 0.5));
     s.set_local_damping(0.0);
     s.zero_velocities();
@@ -72,11 +77,11 @@ namespace
     s.reset_energy_balance();
     try
       {
-        if (c.shear) // constant-volume shear at an inertial number of about 0.1: gamma_dot d sqrt(rho/p) = 0.1
-          {
-            const double   rate = 0.1 / (2e-3 * std::sqrt(2650.0 / 1e5));
-            const Mat<dim> H0   = s.cell().matrix();
-            const auto     n    = static_cast<unsigned long>(std::ceil(0.02 / (rate * dt)));
+        if (c.shear) // constant-volume shear to gamma = 0.1 in 20000 steps: an inertial number
+          {          // I = gamma_dot d sqrt(rho / p) of 0.1-0.4 (fast) over the ratios that matter
+            const unsigned long n    = 20000;
+            const double        rate = 0.1 / (n * dt);
+            const Mat<dim>      H0   = s.cell().matrix();
             for (unsigned long k = 1; k <= n; ++k)
               {
                 Mat<dim> F = Mat<dim>::Identity();
@@ -113,7 +118,7 @@ namespace
     else
       {
         first_failure = what;
-        while (hi - lo > 1e-3)
+        while (hi - lo > 4e-3)
           {
             const double mid = 0.5 * (lo + hi);
             if (stable(s0, c, mid * estimate, what))
@@ -133,7 +138,13 @@ namespace
 
 int main(int argc, char **argv)
 {
-  const bool quick = argc > 1 && std::strcmp(argv[1], "--quick") == 0;
+  bool quick = false;
+  int  only  = 0;
+  for (int k = 1; k < argc; ++k)
+    if (std::strcmp(argv[k], "--quick") == 0)
+      quick = true;
+    else if (std::strcmp(argv[k], "--dim") == 0 && k + 1 < argc)
+      only = std::atoi(argv[++k]);
   std::fprintf(stderr, "fe2dem-study-time-step: the critical time step check is switched OFF for this study "
                        "(set_time_step_unchecked); no run of fe2dem does this\n");
   std::printf("dim,case,estimate_s,largest_stable_ratio,smallest_unstable_ratio,coordination,what_blew_up\n");
@@ -143,16 +154,10 @@ int main(int argc, char **argv)
         for (int extra = 0; extra < 3; ++extra)
           {
             const Case c{hertz, extra == 1, extra == 2, loose, shear};
-            if (hertz)
-              {
-                study<2, HertzMindlin>(c);
-                study<3, HertzMindlin>(c);
-              }
-            else
-              {
-                study<2, LinearSpringDashpot>(c);
-                study<3, LinearSpringDashpot>(c);
-              }
+            if (only != 3)
+              hertz ? study<2, HertzMindlin>(c) : study<2, LinearSpringDashpot>(c);
+            if (only != 2)
+              hertz ? study<3, HertzMindlin>(c) : study<3, LinearSpringDashpot>(c);
             if (quick)
               return 0;
           }
