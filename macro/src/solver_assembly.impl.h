@@ -81,14 +81,19 @@ namespace fe2dem::macro
       std::string local_failure;
       for (std::size_t k = 0; k < responses.size(); ++k)
         {
-          bool finite = true;
+          bool finite = true, finite_tangent = true;
           for (double s : responses[k].stress)
             finite = finite && std::isfinite(s);
-          if (responses[k].status == MaterialStatus::failed || !finite)
+          if (with_matrix && responses[k].status != MaterialStatus::failed)
+            for (double c : responses[k].tangent)
+              finite_tangent = finite_tangent && std::isfinite(c);
+          if (responses[k].status == MaterialStatus::failed || !finite || !finite_tangent)
             {
               if (local_failure.empty())
                 local_failure = "material point (" + coupling::point_name(point_ids[k]) + "): " +
-                                (finite ? responses[k].message : std::string("non-finite stress"));
+                                (!finite           ? std::string("non-finite stress")
+                                 : !finite_tangent ? std::string("non-finite tangent")
+                                                   : responses[k].message);
             }
           else if (responses[k].status == MaterialStatus::not_converged)
             {

@@ -107,6 +107,7 @@ namespace fe2dem::macro
                 << i.residual << " (rel " << relative << "), |du| = " << i.correction_norm
                 << (i.limited < 1 ? ", trust region " + std::to_string(i.limited) + " (" + i.limited_by + ")" : std::string())
                 << (i.alpha < i.limited ? ", line search " + std::to_string(i.alpha / i.limited) : std::string())
+                << (i.line_search_failure.empty() ? std::string() : " (stepped back from " + i.line_search_failure + ")")
                 << std::defaultfloat
                 << (i.not_converged ? ", " + std::to_string(i.not_converged) + " material points not converged (" +
                                         i.first_not_converged + (i.not_converged > 1 ? ", ..." : "") + ")"

@@ -2,7 +2,7 @@
 # An error raised on one rank only ends the whole 2-rank run (issue 28, 4), named, in a bounded time:
 # in the RVE preparation (a time step above the critical step of some per-point packings only), in a
 # step (FE2DEM_FAIL_AT, the solver's test hook, on either rank) and in a restart (one point's state in
-# the checkpoint edited, or damaged on the disk, that point owned by rank 1).
+# the checkpoint edited, or damaged on the disk, that point owned by rank 1); and a NaN in one RVE answer.
 # usage: fe2dem_rank_errors.sh FE2DEM MPIEXEC PRM_DIR DAMAGE_CHECKPOINT
 set -u
 fe2dem=$1; mpiexec=$2; prm_dir=$3; damage=$4
@@ -71,3 +71,24 @@ grep -q "the state of material point (cell [0-9]*, q [0-9]) cannot be loaded: it
 run intact "restarted.prm --restart full/checkpoint-00002.h5"
 [ $rc -eq 0 ] || fail "the intact checkpoint: exit $rc: $(tail -5 intact.log)"
 echo "restart: an edited and a damaged point state refused, exit 1; the intact checkpoint restarts"
+
+# 4. A NaN in one RVE's answer (issue 29, 3; FE2DEM_NAN_AT="N RANK", the pool's test hook, once): in the
+# step's first evaluation it fails the predictor, the point named, and the step is cut back on every
+# rank; in an evaluation of the line search it is stepped back from, named in the Newton line. Never
+# written: history.csv stays finite and the run completes.
+small 4.5e-6 0.375 nan > nan.prm
+for at in "1 1" "1 0" "5 1"; do
+  run nan nan.prm FE2DEM_NAN_AT="$at"
+  [ $rc -eq 0 ] || fail "NaN at '$at': exit $rc: $(tail -5 nan.log)"
+  grep -qi "nan\|inf" nan/history.csv && fail "NaN at '$at': history.csv holds a non-finite number"
+  if [ "${at% *}" = 1 ]; then
+    grep -q "step failed: material point (cell [0-9]*, q [0-9]): non-finite stress" nan.log &&
+      grep -q "dt = 0.0625 after 1 cutbacks" nan.log || fail "NaN at '$at': no named cutback: $(cat nan.log)"
+  else
+    grep -q "line search .* (stepped back from material point (cell [0-9]*, q [0-9]): non-finite stress)" nan.log ||
+      fail "NaN at '$at': the line search's step back not named: $(cat nan.log)"
+  fi
+  echo "NaN at evaluation '$at': caught, named, the run completes"
+done
+run nan-bad nan.prm FE2DEM_NAN_AT="x"
+[ $rc -eq 1 ] && grep -q "FE2DEM_NAN_AT='x': expected 'EVALUATION RANK'" nan-bad.log || fail "a malformed FE2DEM_NAN_AT: exit $rc"

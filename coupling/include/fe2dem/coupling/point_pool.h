@@ -27,9 +27,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <ctime>
 #include <functional>
+#include <limits>
 #include <numeric>
 #include <set>
 #include <stdexcept>
@@ -86,6 +88,14 @@ namespace fe2dem::coupling
       MPI_Comm_size(comm_, &n_ranks_);
       if (!(parameters_.probe_size > 0))
         throw std::invalid_argument("probe size must be > 0");
+      if (const char *at = std::getenv("FE2DEM_NAN_AT"))
+        {
+          unsigned long n = 0;
+          int           r = -1;
+          if (std::sscanf(at, "%lu %d", &n, &r) != 2)
+            throw base::InputError(std::string("FE2DEM_NAN_AT='") + at + "': expected 'EVALUATION RANK'");
+          nan_at_evaluation_ = r == rank_ ? n : 0;
+        }
     }
 
     std::string name() const override { return name_; }
@@ -561,6 +571,8 @@ namespace fe2dem::coupling
           e.has_trial    = true;
           stats_.work += e.trial_answer.work;
           ++stats_.evaluations;
+          if (nan_at_evaluation_ == stats_.evaluations) // the test hook, once: this answer's stress is NaN
+            e.trial_answer.stress[0] = std::numeric_limits<double>::quiet_NaN(), nan_at_evaluation_ = 0;
         }
       const PointAnswer<dim> &a = e.trial_answer;
       w.stress                  = a.stress;
@@ -620,5 +632,9 @@ namespace fe2dem::coupling
     double                       slowness_     = 0; ///< this rank's smoothed wall over CPU time (0: none yet)
     bool                         refresh_tangents_ = false; ///< the next tangent request probes afresh
     Statistics                   stats_;
+    /// Test hook of a non-finite RVE answer (tests/apps/fe2dem_rank_errors.sh, issue 29): with
+    /// FE2DEM_NAN_AT="N RANK", the N-th point evaluation of the first step on that rank answers a NaN
+    /// stress, once (0: never).
+    unsigned long nan_at_evaluation_ = 0;
   };
 } // namespace fe2dem::coupling

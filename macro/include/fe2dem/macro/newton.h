@@ -40,6 +40,7 @@ namespace fe2dem::macro
     std::string  limited_by;   ///< the material point and strain change that set it (empty: not limited)
     unsigned int not_converged = 0;
     std::string  first_not_converged;
+    std::string  line_search_failure; ///< a failed evaluation the line search stepped back from (first one)
   };
 
   template <class Vector>
@@ -145,6 +146,7 @@ namespace fe2dem::macro
           }
         const double alpha_limited = alpha;
         bool         decreased     = false;
+        std::string  line_search_failure;
         for (unsigned int ls = 0;; ++ls)
           {
             u_try = u;
@@ -155,6 +157,8 @@ namespace fe2dem::macro
             decreased = !res.failed && std::isfinite(res.residual_norm) && res.residual_norm < previous;
             if (it == 1 || decreased || ls >= np.line_search_steps)
               break;
+            if (res.failed && line_search_failure.empty()) // stepped back from: said in the log
+              line_search_failure = res.failure;
             alpha *= 0.5;
           }
         if (res.failed)
@@ -178,7 +182,7 @@ namespace fe2dem::macro
         const double reference = res.reference_norm;
         record.iterations      = it;
         log_iteration(NewtonIteration{it, res.residual_norm, reference, du_norm, alpha, alpha_limited, limited_by,
-                                      res.n_not_converged, res.first_not_converged});
+                                      res.n_not_converged, res.first_not_converged, line_search_failure});
         if (!std::isfinite(res.residual_norm))
           {
             failure = "the residual is not finite";
