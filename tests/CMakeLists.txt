@@ -66,6 +66,11 @@ add_test(NAME fe2dem.rank-errors
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/fe2dem_rank_errors.sh $<TARGET_FILE:fe2dem> ${MPIEXEC_EXECUTABLE}
                  ${CMAKE_SOURCE_DIR}/prm $<TARGET_FILE:fe2dem-test-damage-checkpoint>)
 
+# Load steps 3, 10 and 30 times the examples' (issue 29, 2): recovered by cutbacks or exit 3, never a NaN.
+add_test(NAME fe2dem.load-steps
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/fe2dem_load_steps.sh $<TARGET_FILE:fe2dem> ${MPIEXEC_EXECUTABLE}
+                 ${CMAKE_SOURCE_DIR}/prm)
+
 # Hostile input fuzzed (issue 28): 240 mutations of the prm examples and of a packing file, fixed seed.
 add_test(NAME inputs.fuzz
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/apps/fuzz_inputs.py $<TARGET_FILE:fe2dem>
