@@ -7,7 +7,8 @@
 // (set_time_step_unchecked, said on stderr) until the engine reports it (runaway kinetic energy or a
 // non-finite state) or the phase ends. The smallest unstable ratio is found by bisection in [0.1, 2]
 // (to 4e-3). One CSV row per case on stdout; about 10 minutes for both dimensions on 2 cores.
-// usage: fe2dem-study-time-step [--quick] [--dim 2|3]   (--quick: the first case only)
+// usage: fe2dem-study-time-step [--quick] [--dim 2|3] [--radii MIN,MAX]   (--quick: the first case only;
+//        radii uniform in [MIN, MAX] m, 0.9e-3,1.1e-3 by default)
 #include <fe2dem/micro/packing.h>
 
 #include <cmath>
@@ -20,6 +21,8 @@ using namespace fe2dem::micro;
 
 namespace
 {
+  double r_min = 0.9e-3, r_max = 1.1e-3; // --radii MIN,MAX
+
   struct Case
   {
     bool        hertz = false, rolling = false, viscous = false, loose = false, shear = false;
@@ -50,7 +53,7 @@ namespace
   DemSystem<dim, Law> prepared(const Case &c)
   {
     const double thickness = dim == 2 ? 2e-3 : 1.0;
-    const Packing<dim> gas = lattice_gas<dim>(dim == 2 ? 200 : 150, 0.9e-3, 1.1e-3, dim == 2 ? 0.4 : 0.25, 7, thickness);
+    const Packing<dim> gas = lattice_gas<dim>(dim == 2 ? 200 : 150, r_min, r_max, dim == 2 ? 0.4 : 0.25, 7, thickness);
     IntegrationParameters ip;
     ip.time_step = 1e-7, ip.density = 2650, ip.thickness = thickness, ip.local_damping = 0.2;
     DemSystem<dim, Law> s(gas.cell, gas.x, gas.radius, law_of<Law>(c, c.loose ? 0.5 : 0.0), ip);
@@ -145,6 +148,8 @@ int main(int argc, char **argv)
       quick = true;
     else if (std::strcmp(argv[k], "--dim") == 0 && k + 1 < argc)
       only = std::atoi(argv[++k]);
+    else if (std::strcmp(argv[k], "--radii") == 0 && k + 1 < argc && std::sscanf(argv[k + 1], "%lf,%lf", &r_min, &r_max) == 2)
+      ++k;
   std::fprintf(stderr, "fe2dem-study-time-step: the critical time step check is switched OFF for this study "
                        "(set_time_step_unchecked); no run of fe2dem does this\n");
   std::printf("dim,case,estimate_s,largest_stable_ratio,smallest_unstable_ratio,coordination,what_blew_up\n");

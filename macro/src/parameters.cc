@@ -75,8 +75,8 @@ namespace fe2dem::macro
     prm.declare_entry("plate half width", "1", Patterns::Double(0),
                       "plate with hole: half width of the square around the hole [m] (> hole radius)");
     prm.declare_entry("plate padding", "1", Patterns::Double(0),
-                      "plate with hole: width of the band added on every side of that square [m]; the plate is "
-                      "2 (half width + padding) wide");
+                      "plate with hole: width of the band added on every side of that square [m], at most 20 "
+                      "half widths; the plate is 2 (half width + padding) wide");
     prm.declare_entry("thickness", "1", Patterns::Double(0), "plate with hole in 3D: extent along z [m]");
     prm.declare_entry("mesh file", "", Patterns::Anything(), "gmsh: path of a .msh file (quadrilaterals/hexahedra)");
     prm.declare_entry("global refinements", "0", Patterns::Integer(0, 12), "uniform refinements of the coarse mesh");
@@ -97,9 +97,18 @@ namespace fe2dem::macro
     subdivisions.clear();
     for (double s : doubles(prm.get("subdivisions"), dim, "Geometry/subdivisions"))
       {
-        require(s >= 1 && s == static_cast<unsigned int>(s), "Geometry/subdivisions", s, "a positive integer");
+        require(s >= 1 && s <= 1e6 && s == static_cast<unsigned int>(s), "Geometry/subdivisions", s,
+                "a positive integer");
         subdivisions.push_back(static_cast<unsigned int>(s));
       }
+    {
+      // the coarse mesh lives on every rank (p4est refines it, never partitions it)
+      double coarse_cells = 1;
+      for (const unsigned int s : subdivisions)
+        coarse_cells *= s;
+      require(coarse_cells <= 1e6, "Geometry/subdivisions", coarse_cells,
+              "at most 1e6 coarse cells in all (refine them with 'global refinements')");
+    }
     hole_radius        = prm.get_double("hole radius");
     plate_half_width   = prm.get_double("plate half width");
     plate_padding      = prm.get_double("plate padding");
@@ -111,7 +120,10 @@ namespace fe2dem::macro
       {
         require(hole_radius > 0 && hole_radius < plate_half_width, "Geometry/hole radius", hole_radius,
                 "in (0, plate half width)");
-        require(plate_padding > 0, "Geometry/plate padding", plate_padding, "> 0");
+        // deal.II meshes the padding with cells of the plate's size: (padding / half width)^2 of them per
+        // corner (issue 28: a padding of 1e300 hung --check, 100 took 12 s and 1.1 GB)
+        require(plate_padding > 0 && plate_padding <= 20 * plate_half_width, "Geometry/plate padding", plate_padding,
+                "in (0, 20 x plate half width]");
         require(thickness > 0, "Geometry/thickness", thickness, "> 0");
       }
     if (type == "gmsh" && mesh_file.empty())

@@ -28,7 +28,7 @@ echo "$out" | grep -q "probe sise" || fail "--check: typo not named: $out"
 echo "$out" | grep -q "kirsch_2d.prm: ok" || fail "--check: the good file not reported: $out"
 # --check refuses what a run refuses before its first step (issue 28, 1): each line is a sed script
 # on biaxial_2d_small.prm (or plate_hole_plastic_2d.prm after a '|') and what the message must name
-B="$prm_dir/fe2/biaxial_2d_small.prm"; P="$prm_dir/macro/plate_hole_plastic_2d.prm"; C="$prm_dir/macro/compression_3d.prm"
+B="$prm_dir/fe2/biaxial_2d_small.prm"; P="$prm_dir/macro/plate_hole_plastic_2d.prm"; C="$prm_dir/macro/compression_3d.prm"; K="$prm_dir/macro/kirsch_2d.prm"
 while IFS='|' read -r file script expected; do
   sed "$script" "${!file}" > "$work/hostile.prm"
   out=$("$exe" --check "$work/hostile.prm" 2>&1); rc=$?
@@ -44,6 +44,7 @@ B|s/set function    = 1e5$/set function = 1e+05 m/|Boundary conditions (boundary
 B|s/set function    = 1e5$/set function = 1e5\/(1-t)/|Boundary conditions (boundary id 0)/function: component 1 is inf at t = 1
 B|s/set boundary id = 3/set boundary id = 7/|the mesh has no boundary with this id (it has 0, 1, 2, 3)
 C|s/set relative tolerance = 1e-10/set relative tolerance = 0/|invalid value 0 for parameter 'Linear solver/relative tolerance': allowed in (0, 1)
+K|s/set plate padding      = 1/set plate padding = 1e300/|invalid value 1e+300 for parameter 'Geometry/plate padding': allowed in (0, 20 x plate half width]
 B|s/set point       = 0, 0/set point = -inf, 0/|'Boundary conditions/Boundary 5/point': '-inf' is not a finite number
 B|s/set point       = 0, 0/set point = µ, 0/|'µ' is not a number
 B|s/set components  = x/set components = 1, 2/|'1' is not a component of a 2D displacement
