@@ -310,6 +310,11 @@ namespace fe2dem::macro
     prm.leave_subsection();
     require(residual_tolerance > 0 || absolute_residual_tolerance > 0, "Newton/residual tolerance", residual_tolerance,
             "> 0 (or an absolute residual tolerance > 0)");
+    // relative tolerances of 1 or more accept any iterate; a displacement tolerance of 0 none after the first
+    // (issue 28: both passed --check)
+    require(residual_tolerance < 1, "Newton/residual tolerance", residual_tolerance, "below 1 (relative)");
+    require(stagnation_tolerance < 1, "Newton/stagnation tolerance", stagnation_tolerance, "below 1 (relative)");
+    require(displacement_tolerance > 0, "Newton/displacement tolerance", displacement_tolerance, "> 0 (relative)");
   }
 
   void LinearSolverParameters::declare(ParameterHandler &prm)

@@ -45,6 +45,8 @@ B|s/set function    = 1e5$/set function = 1e5\/(1-t)/|Boundary conditions (bound
 B|s/set boundary id = 3/set boundary id = 7/|the mesh has no boundary with this id (it has 0, 1, 2, 3)
 C|s/set relative tolerance = 1e-10/set relative tolerance = 0/|invalid value 0 for parameter 'Linear solver/relative tolerance': allowed in (0, 1)
 K|s/set plate padding      = 1/set plate padding = 1e300/|invalid value 1e+300 for parameter 'Geometry/plate padding': allowed in (0, 20 x plate half width]
+B|s/set residual tolerance     = 1e-2/set residual tolerance = 1e300/|invalid value 1e+300 for parameter 'Newton/residual tolerance': allowed below 1 (relative)
+B|s/set displacement tolerance = 1e-2/set displacement tolerance = 0/|invalid value 0 for parameter 'Newton/displacement tolerance': allowed > 0 (relative)
 B|s/set point       = 0, 0/set point = -inf, 0/|'Boundary conditions/Boundary 5/point': '-inf' is not a finite number
 B|s/set point       = 0, 0/set point = µ, 0/|'µ' is not a number
 B|s/set components  = x/set components = 1, 2/|'1' is not a component of a 2D displacement
