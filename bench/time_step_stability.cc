@@ -53,7 +53,7 @@ namespace
   DemSystem<dim, Law> prepared(const Case &c)
   {
     const double thickness = dim == 2 ? 2e-3 : 1.0;
-    const Packing<dim> gas = lattice_gas<dim>(dim == 2 ? 200 : 150, r_min, r_max, (dim == 2 ? 0.4 : 0.25) * (r_max > 2 * r_min ? 0.4 : 1.0), 7, thickness);
+    const Packing<dim> gas = lattice_gas<dim>(dim == 2 ? 200 : 150, r_min, r_max, r_max > 2 * r_min ? (dim == 2 ? 0.16 : 0.05) : (dim == 2 ? 0.4 : 0.25), 7, thickness);
     IntegrationParameters ip;
     ip.time_step = 1e-7, ip.density = 2650, ip.thickness = thickness, ip.local_damping = 0.2;
     DemSystem<dim, Law> s(gas.cell, gas.x, gas.radius, law_of<Law>(c, c.loose ? 0.5 : 0.0), ip);
