@@ -9,3 +9,6 @@ target_link_libraries(fe2dem-bench-network-tangent PRIVATE fe2dem_micro)
 # Issue 29: where the explicit integration goes unstable against the critical time step estimate.
 add_executable(fe2dem-study-time-step time_step_stability.cc)
 target_link_libraries(fe2dem-study-time-step PRIVATE fe2dem_micro)
+# Issue 29: the FD tangent near the peak against the probe size.
+add_executable(fe2dem-study-probe-size probe_size.cc)
+target_link_libraries(fe2dem-study-probe-size PRIVATE fe2dem_micro)
