@@ -294,7 +294,7 @@ namespace
     const double e = 1.0 / rep.packing_fraction - 1.0;
     std::printf("  %lu steps (%s), %.1f s: p = %.4g Pa, packing fraction %.4f, void ratio %.4f, Z %.3f, Z_m %.3f, "
                 "unbalanced %.2e, kinetic/elastic %.2e\n",
-                rep.steps, rep.converged ? "converged" : "step cap reached", elapsed(), rep.pressure,
+                rep.steps, rep.converged ? "converged" : "step cap reached", elapsed(), rep.pressure + 0.0,
                 rep.packing_fraction, e, rep.coordination, rve.diagnostics().mechanical_coordination, rep.unbalanced,
                 rep.kinetic_ratio);
     write_packing(rp.output + "/prepared_packing.txt", Packing<dim>{PeriodicCell<dim>(rve.cell().matrix()),

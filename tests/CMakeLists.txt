@@ -66,6 +66,10 @@ add_test(NAME fe2dem.rank-errors
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/fe2dem_rank_errors.sh $<TARGET_FILE:fe2dem> ${MPIEXEC_EXECUTABLE}
                  ${CMAKE_SOURCE_DIR}/prm $<TARGET_FILE:fe2dem-test-damage-checkpoint>)
 
+# Extremes of the contact parameters and the scene (issue 29, 3): run or refused with the cause, never a NaN.
+add_test(NAME fe2dem-rve.extremes
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/fe2dem_rve_extremes.sh $<TARGET_FILE:fe2dem-rve> ${CMAKE_SOURCE_DIR}/prm/rve)
+
 # Load steps 3, 10 and 30 times the examples' (issue 29, 2): recovered by cutbacks or exit 3, never a NaN.
 add_test(NAME fe2dem.load-steps
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/fe2dem_load_steps.sh $<TARGET_FILE:fe2dem> ${MPIEXEC_EXECUTABLE}

@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Extremes of the contact parameters and of the scene (issue 29, part 3), on a 60-disk biaxial test to 1 %:
+# friction 0 and 10, k_t/k_n 0 and 1, kappa = k_n / (p d t) from 10 to 1e6, a radius ratio of 10, and a
+# confinement of 1 Pa. Each one runs to its end with finite rows, or is refused with its cause named
+# (exit 1: before a step; exit 3: a target missed) - never a crash, a hang or a NaN.
+# usage: fe2dem_rve_extremes.sh FE2DEM_RVE PRM_DIR
+set -u
+exe=$1; prm_dir=$2
+work=$(mktemp -d); trap 'rm -rf "$work"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+sed -e 's/set number of particles = 400/set number of particles = 60/' -e 's/set target strain      = 0.1/set target strain      = 0.01/' \
+    -e "s#set folder = .*#set folder = $work/out#" "$prm_dir/biaxial_2d.prm" > "$work/base.prm"
+# NAME | sed script | expected exit | what the output must say
+while IFS='|' read -r name script expected message; do
+  rm -rf "$work/out"
+  sed "$script" "$work/base.prm" > "$work/v.prm"
+  timeout 60 "$exe" "$work/v.prm" > "$work/v.log" 2>&1; rc=$?
+  [ $rc -eq "$expected" ] || fail "$name: exit $rc, expected $expected: $(tail -3 "$work/v.log")"
+  grep -qF "$message" "$work/v.log" || fail "$name: '$message' not in: $(tail -3 "$work/v.log")"
+  if [ -f "$work/out/rve.csv" ]; then
+    grep -v '^#' "$work/out/rve.csv" | grep -qiE '(^|,)[-+]?(nan|inf)' && fail "$name: a non-finite number in rve.csv"
+  fi
+  echo "$name: exit $rc"
+done <<'CASES'
+friction 0|s/set friction             = 0.5/set friction = 0/|0|done in
+friction 10|s/set friction             = 0.5/set friction = 10/|0|done in
+k_t = 0|s/set tangential stiffness = 5e4/set tangential stiffness = 0/|0|done in
+k_t = k_n|s/set tangential stiffness = 5e4/set tangential stiffness = 1e5/|1|parameter 'time step' = 4.5e-06 s is above the critical time step estimate
+kappa 10|s/set normal stiffness     = 1e5/set normal stiffness = 4/;s/set tangential stiffness = 5e4/set tangential stiffness = 2/|0|done in
+kappa 1e6|s/set normal stiffness     = 1e5/set normal stiffness = 4e5/;s/set tangential stiffness = 5e4/set tangential stiffness = 2e5/;s/set time step = 4.5e-6/set time step = 2e-6/|0|done in
+radius ratio 10|s/set minimum radius      = 0.9e-3/set minimum radius = 0.2e-3/;s/set maximum radius      = 1.1e-3/set maximum radius = 2e-3\n  set gas packing fraction = 0.1/;s/set time step = 4.5e-6/set time step = 6e-7/|0|done in
+radius ratio 10, the gas too dense|s/set minimum radius      = 0.9e-3/set minimum radius = 0.2e-3/;s/set maximum radius      = 1.1e-3/set maximum radius = 2e-3/|1|gas packing fraction 0.300000 is too high for a lattice start
+confinement 1 Pa|s/set target pressure = 1e5/set target pressure = 1/;s/set confining pressure = 1e5/set confining pressure = 1/|3|the preparation did not converge
+CASES
+grep -q -- "p = -0 Pa" "$work/v.log" && fail "a negative zero pressure printed"
+echo "extremes: every case ran or was refused with its cause"
