@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Extremes of the contact parameters and of the scene (issue 29, part 3), on a 60-disk biaxial test to 1 %:
-# friction 0 and 10, k_t/k_n 0 and 1, kappa = k_n / (p d t) from 10 to 1e6, a radius ratio of 10, and a
-# confinement of 1 Pa. Each one runs to its end with finite rows, or is refused with its cause named
-# (exit 1: before a step; exit 3: a target missed) - never a crash, a hang or a NaN.
+# friction 0 and 10, k_t/k_n 0 and 1, kappa = k_n / (p d t) from 10 to 1e6, a radius ratio of 10, a
+# confinement of 1 Pa, and a packing file whose overlaps sit at the reader's tolerance. Each one runs to
+# its end with finite rows, or is refused with its cause named (exit 1: before a step; exit 3: a target
+# missed) - never a crash, a hang or a NaN.
 # usage: fe2dem_rve_extremes.sh FE2DEM_RVE PRM_DIR
 set -u
 exe=$1; prm_dir=$2
@@ -33,4 +34,29 @@ radius ratio 10, the gas too dense|s/set minimum radius      = 0.9e-3/set minimu
 confinement 1 Pa|s/set target pressure = 1e5/set target pressure = 1/;s/set confining pressure = 1e5/set confining pressure = 1/|3|the preparation did not converge
 CASES
 grep -q -- "p = -0 Pa" "$work/v.log" && fail "a negative zero pressure printed"
+# A packing file whose overlaps sit at the reader's tolerance (0.05 R*): a square lattice of 16 disks of
+# r = 1 mm, 4 contacts each with overlap 0.049 R* (read, prepared and loaded) or 0.051 R* (refused, named).
+lattice() { # OVERLAP_IN_R*
+  /usr/bin/python3 - "$1" <<'PY'
+import sys
+r = 1e-3; a = 2 * r - float(sys.argv[1]) * r / 2
+print("fe2dem packing 1\ndim 2\ncell\n%r 0\n0 %r\nparticles 16" % (4 * a, 4 * a))
+for i in range(4):
+    for j in range(4):
+        print("%r %r %r" % ((i + 0.5) * a, (j + 0.5) * a, r))
+PY
+}
+lattice 0.049 > "$work/at.txt"; lattice 0.051 > "$work/over.txt"
+for f in at over; do
+  rm -rf "$work/out"
+  sed "s|subsection Packing|subsection Packing\n  set file = $work/$f.txt|" "$work/base.prm" > "$work/$f.prm"
+  timeout 60 "$exe" "$work/$f.prm" > "$work/$f.log" 2>&1; rc=$?
+  if [ $f = at ]; then
+    [ $rc -eq 0 ] || [ $rc -eq 3 ] || fail "overlaps at the tolerance: exit $rc: $(tail -3 "$work/$f.log")"
+    grep -v '^#' "$work/out/rve.csv" | grep -qiE '(^|,)[-+]?(nan|inf)' && fail "overlaps at the tolerance: a non-finite number"
+  else
+    [ $rc -eq 1 ] && grep -q "overlap by 0.051" "$work/$f.log" || fail "overlaps above the tolerance: exit $rc: $(tail -3 "$work/$f.log")"
+  fi
+  echo "packing file with overlaps $f the tolerance: exit $rc"
+done
 echo "extremes: every case ran or was refused with its cause"
