@@ -82,12 +82,45 @@ def judge(label, what, refuse, rc, out, folder=None, allowed=(0, 1, 3)):
 
 
 # 1. fe2dem --check on the macro and FE2 examples (what a run validates before its first step), in one
-# process for all mutations (its start-up is most of a check); each file's verdict is read from its output
+# process for all mutations (its start-up is most of a check); each file's verdict is read from its output.
+# Half of them mutate the case with every entry written out (fe2dem --print-parameters, the case's values
+# put in), so that every parameter fe2dem reads is fuzzed.
+listing = subprocess.run([fe2dem, "--print-parameters"], env=env, capture_output=True, text=True).stdout
+
+
+def full_of(text):
+    values, stack = {}, []
+    for line in text.split("\n"):
+        entry = line.split("#")[0].strip()
+        if entry.startswith("subsection "):
+            stack.append(entry[11:].strip())
+        elif entry == "end":
+            stack.pop()
+        elif entry.startswith("set "):
+            key, _, value = entry[4:].partition("=")
+            values[tuple(stack) + (key.strip(),)] = value.strip()
+    out, stack = [], []
+    for line in listing.split("\n"):
+        entry = line.strip()
+        if entry.startswith("subsection "):
+            stack.append(entry[11:].strip())
+        elif entry == "end":
+            stack.pop()
+        elif entry.startswith("set "):
+            key = tuple(stack) + (entry[4:].partition("=")[0].strip(),)
+            if key in values:
+                line = line[:line.index("=") + 1] + " " + values.pop(key)
+        out.append(line)
+    assert not values, "entries of a case missing from --print-parameters: %s" % values
+    return "\n".join(out)
+
+
 cases = sorted(glob.glob(os.path.join(prm_dir, "macro", "*.prm")) + glob.glob(os.path.join(prm_dir, "fe2", "*.prm")))
 batch = []
 for k in range(n_mutations // 2):
     case = rng.choice(cases)
-    lines, what, refuse = mutate(open(case).read().split("\n"))
+    text = open(case).read()
+    lines, what, refuse = mutate((full_of(text) if k % 2 else text).split("\n"))
     name = "check-%03d.prm" % k
     open(os.path.join(work, name), "w").write("\n".join(lines))
     batch.append((name, os.path.basename(case), what, refuse))
