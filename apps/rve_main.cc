@@ -281,9 +281,10 @@ namespace
 
   /// Isotropic compaction of the gas to the preparation pressure, then the loading friction and damping;
   /// the compacted state is the reference of the strains.
+  /// Returns the criteria an unconverged compaction missed ("" when it converged).
   template <int dim, class Law, class Elapsed>
-  bool prepare(const RunParameters &rp, DemSystem<dim, Law> &rve, typename Law::Parameters law, double loading_friction,
-               const Elapsed &elapsed)
+  std::string prepare(const RunParameters &rp, DemSystem<dim, Law> &rve, typename Law::Parameters law, double loading_friction,
+                      const Elapsed &elapsed)
   {
     std::printf("preparation: %zu particles, isotropic compaction to %.4g Pa ...\n", rve.n_particles(), rp.target_pressure);
     CompactionParameters cp;
@@ -304,7 +305,21 @@ namespace
     rve.set_local_damping(rp.loading_damping);
     rve.cell().reset_reference(rve.cell().matrix());
     rve.reset_energy_balance();
-    return rep.converged;
+    if (rep.converged)
+      return "";
+    char        buf[160];
+    std::string missed;
+    if (std::abs(rep.pressure - cp.target_pressure) > cp.pressure_tolerance * cp.target_pressure)
+      std::snprintf(buf, sizeof buf, "p = %.4g Pa, not the target (raise the number of particles, the gas packing "
+                    "fraction or Preparation/maximum steps)", rep.pressure + 0.0), missed += buf;
+    if (rep.unbalanced > cp.unbalanced_tolerance)
+      std::snprintf(buf, sizeof buf, "%sunbalanced force ratio %.3g above %g", missed.empty() ? "" : "; ", rep.unbalanced,
+                    cp.unbalanced_tolerance), missed += buf;
+    if (!(rep.kinetic_ratio <= cp.kinetic_ratio_tolerance))
+      std::snprintf(buf, sizeof buf, "%skinetic/elastic energy %.3g above %g (particles still moving; in a very stiff "
+                    "packing the rattlers, against a tiny elastic energy)", missed.empty() ? "" : "; ",
+                    rep.kinetic_ratio, cp.kinetic_ratio_tolerance), missed += buf;
+    return missed.empty() ? "the unbalanced torque ratio above its tolerance" : missed;
   }
 
   /// The committed RVE of one FE2 material point, with everything it carries (contact histories, its
@@ -386,11 +401,10 @@ namespace
     DemSystem<dim, Law> rve(packing.cell, packing.x, packing.radius, law, ip);
     if (!rp.checkpoint.empty())
       start_from_checkpoint(rp, rve);
-    else if (!prepare(rp, rve, law, loading_friction, elapsed))
-      return target_missed("the preparation did not converge (Preparation: step cap reached before the target pressure, "
-                           "balance and rest; the state reached is in " + rp.output +
-                           "/prepared_packing.txt): raise the number of particles or the gas packing fraction, or "
-                           "lower the time step");
+    else if (const std::string missed = prepare(rp, rve, law, loading_friction, elapsed); !missed.empty())
+      return target_missed("the preparation did not converge within Preparation/maximum steps = " +
+                           std::to_string(rp.preparation_steps) + ": " + missed + " (the state reached is in " +
+                           rp.output + "/prepared_packing.txt)");
 
     std::ostringstream csv;
     bool full_deformation = false; // the programs of full deformation gradients: Hencky strain, rotation

@@ -4,9 +4,9 @@
 # of Agnolin & Roux, PRE 76 (2007) 061302, disks of thickness t) from 10 to 1e6, a radius ratio of 10, a
 # confinement of 1 Pa, and a packing file whose overlaps sit at the reader's tolerance. Each one runs to
 # its end with finite rows, or is refused with its cause named (exit 1: before a step; exit 3: a target
-# missed) - never a crash, a hang or a NaN. At kappa = 1e6 the preparation reaches 100 kPa and balance
-# (unbalanced 1e-9) but not rest: the elastic energy is so small that the rattlers' kinetic energy keeps
-# kinetic/elastic at 1e-3 (Cundall's damping does not act on a particle without forces): exit 3, said.
+# missed) - never a crash, a hang or a NaN. At kappa = 1e6 the preparation comes to the pressure and to
+# balance but not to rest: the elastic energy is so small that the rattlers' kinetic energy keeps
+# kinetic/elastic above its tolerance (Cundall's damping does not act on a particle without forces).
 # usage: fe2dem_rve_extremes.sh FE2DEM_RVE PRM_DIR
 set -u
 exe=$1; prm_dir=$2
@@ -31,10 +31,10 @@ friction 10|s/set friction             = 0.5/set friction = 10/|0|done in
 k_t = 0|s/set tangential stiffness = 5e4/set tangential stiffness = 0/|0|done in
 k_t = k_n|s/set tangential stiffness = 5e4/set tangential stiffness = 1e5/|1|parameter 'time step' = 4.5e-06 s is above the critical time step estimate
 kappa 10|s/set normal stiffness     = 1e5/set normal stiffness = 2e3/;s/set tangential stiffness = 5e4/set tangential stiffness = 1e3/|0|done in
-kappa 1e6|s/set normal stiffness     = 1e5/set normal stiffness = 2e8/;s/set tangential stiffness = 5e4/set tangential stiffness = 1e8/;s/set time step = 4.5e-6/set time step = 1e-7/;s/set seed                = 1/set seed = 1\n  set gas packing fraction = 0.45/;s/set target pressure = 1e5/set target pressure = 1e5\n  set maximum steps = 400000/|3|the preparation did not converge
+kappa 1e6|s/set normal stiffness     = 1e5/set normal stiffness = 2e8/;s/set tangential stiffness = 5e4/set tangential stiffness = 1e8/;s/set time step = 4.5e-6/set time step = 1e-7/;s/set seed                = 1/set seed = 1\n  set gas packing fraction = 0.45/;s/set target pressure = 1e5/set target pressure = 1e5\n  set maximum steps = 400000/|3|above 0.001 (particles still moving
 radius ratio 10|s/set minimum radius      = 0.9e-3/set minimum radius = 0.2e-3/;s/set maximum radius      = 1.1e-3/set maximum radius = 2e-3\n  set gas packing fraction = 0.1/;s/set time step = 4.5e-6/set time step = 6e-7/|0|done in
 radius ratio 10, the gas too dense|s/set minimum radius      = 0.9e-3/set minimum radius = 0.2e-3/;s/set maximum radius      = 1.1e-3/set maximum radius = 2e-3/|1|gas packing fraction 0.300000 is too high for a lattice start
-confinement 1 Pa|s/set target pressure = 1e5/set target pressure = 1/;s/set confining pressure = 1e5/set confining pressure = 1/|3|the preparation did not converge
+confinement 1 Pa|s/set target pressure = 1e5/set target pressure = 1/;s/set confining pressure = 1e5/set confining pressure = 1/|3|the preparation did not converge within Preparation/maximum steps = 200000: p = 0 Pa, not the target
 CASES
 grep -q -- "p = -0 Pa" "$work/v.log" && fail "a negative zero pressure printed"
 # A packing file whose overlaps sit at the reader's tolerance (0.05 R*): a square lattice of 16 disks of
