@@ -738,9 +738,10 @@ namespace fe2dem::micro
     const Mat<dim> to_s_half = H_mid_inv * R_half; // ds = dt H_mid^-1 R_half v~
     // Cundall's damping acts per component: in the axes of the cell turned by the rotation R of the polar
     // decomposition F = R U of its deformation, so that it is objective (issue 27); R = I, and the
-    // global axes, for a symmetric F
-    const Mat<dim> F_now         = cell_.deformation();
-    const bool     turned_damping = damped && !(F_now == F_now.transpose());
+    // global axes, for a symmetric F (to round-off: F = H H0^-1 of a symmetric path is not exactly one)
+    const Mat<dim> &F_now         = cell_.deformation();
+    const bool      turned_damping =
+      damped && (F_now - F_now.transpose()).cwiseAbs().maxCoeff() > 1e-12 * F_now.cwiseAbs().maxCoeff();
     Mat<dim>       R_damping      = Mat<dim>::Identity();
     if (turned_damping)
       {
