@@ -29,10 +29,10 @@ add_test(NAME pool.mpi2 COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 
          $<TARGET_FILE:fe2dem-test-pool> ${MPIEXEC_POSTFLAGS})
 
 # The macro solver on deal.II: at 1 rank through gtest, and the whole suite again at 2 ranks.
-add_executable(fe2dem-test-macro macro/test_quasistatic.cc macro/test_newton.cc)
+add_executable(fe2dem-test-macro macro/test_quasistatic.cc macro/test_finite_strain.cc macro/test_newton.cc)
 target_link_libraries(fe2dem-test-macro PRIVATE fe2dem_macro GTest::gtest)
 target_compile_definitions(fe2dem-test-macro PRIVATE FE2DEM_PRM_DIR="${CMAKE_SOURCE_DIR}/prm")
-set_source_files_properties(macro/test_quasistatic.cc PROPERTIES COMPILE_OPTIONS "-Wno-pedantic")
+set_source_files_properties(macro/test_quasistatic.cc macro/test_finite_strain.cc PROPERTIES COMPILE_OPTIONS "-Wno-pedantic")
 gtest_discover_tests(fe2dem-test-macro DISCOVERY_MODE PRE_TEST)
 add_test(NAME macro.mpi2 COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${MPIEXEC_PREFLAGS}
          $<TARGET_FILE:fe2dem-test-macro> ${MPIEXEC_POSTFLAGS})
@@ -47,6 +47,8 @@ add_test(NAME fe2dem.command-line
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/fe2dem_macro.sh $<TARGET_FILE:fe2dem> ${MPIEXEC_EXECUTABLE} ${CMAKE_SOURCE_DIR}/prm)
 add_test(NAME fe2.end-to-end
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/fe2dem_fe2.sh $<TARGET_FILE:fe2dem> $<TARGET_FILE:fe2dem-rve> ${MPIEXEC_EXECUTABLE})
+add_test(NAME fe2.finite-strain
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/fe2dem_finite_strain.sh $<TARGET_FILE:fe2dem> $<TARGET_FILE:fe2dem-rve> ${MPIEXEC_EXECUTABLE})
 add_test(NAME fe2.restart
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/fe2dem_restart.sh $<TARGET_FILE:fe2dem> ${MPIEXEC_EXECUTABLE} ${CMAKE_SOURCE_DIR}/prm)
 add_test(NAME bench.fe2-front-quick

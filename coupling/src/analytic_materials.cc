@@ -2,6 +2,7 @@
 #include <fe2dem/micro/types.h>
 
 #include <Eigen/Cholesky>
+#include <Eigen/LU>
 #include <algorithm>
 #include <cstring>
 #include <array>
@@ -102,6 +103,68 @@ namespace fe2dem::coupling
       }
   }
 
+  template <int dim>
+  NeoHookeanMaterial<dim>::NeoHookeanMaterial(double E, double nu)
+    : small_strain_stiffness_(tensor_from_voigt<dim>(isotropic_voigt_stiffness<dim>(E, nu))) // checks E, nu
+  {
+    lambda_ = E * nu / ((1 + nu) * (1 - 2 * nu));
+    mu_     = E / (2 * (1 + nu));
+  }
+
+  template <int dim>
+  void NeoHookeanMaterial<dim>::first_piola(const Matrix<dim> &F, Tensor2<dim> &P, Tensor4<dim> *A) const
+  {
+    // Bonet & Wood (2008) Sec. 6.4.3: P = mu F + (lambda ln J - mu) F^-T; with d ln J / dF_kL = F^-1_Lk
+    // and d F^-1_Ji / dF_kL = -F^-1_Jk F^-1_Li:
+    // A_iJkL = mu d_ik d_JL + lambda F^-1_Ji F^-1_Lk - (lambda ln J - mu) F^-1_Jk F^-1_Li.
+    const Matrix<dim> F_inv = F.inverse();
+    const double      c     = lambda_ * std::log(F.determinant()) - mu_;
+    for (int i = 0; i < dim; ++i)
+      for (int J = 0; J < dim; ++J)
+        P[index2<dim>(i, J)] = mu_ * F(i, J) + c * F_inv(J, i);
+    if (A)
+      for (int i = 0; i < dim; ++i)
+        for (int J = 0; J < dim; ++J)
+          for (int k = 0; k < dim; ++k)
+            for (int L = 0; L < dim; ++L)
+              (*A)[index4<dim>(i, J, k, L)] = mu_ * kronecker(i, k) * kronecker(J, L) +
+                                              lambda_ * F_inv(J, i) * F_inv(L, k) - c * F_inv(J, k) * F_inv(L, i);
+  }
+
+  template <int dim>
+  void NeoHookeanMaterial<dim>::evaluate(const std::vector<MaterialRequest<dim>> &requests, bool need_tangent,
+                                         std::vector<MaterialResponse<dim>> &responses)
+  {
+    responses.resize(requests.size());
+    for (std::size_t p = 0; p < requests.size(); ++p)
+      {
+        auto &r   = responses[p];
+        r.status  = MaterialStatus::converged;
+        r.message.clear();
+        if (this->kinematics() == Kinematics::small_strain)
+          {
+            for (int ij = 0; ij < dim * dim; ++ij)
+              {
+                double s = 0;
+                for (int kl = 0; kl < dim * dim; ++kl)
+                  s += small_strain_stiffness_[ij * dim * dim + kl] * requests[p].strain[kl];
+                r.stress[ij] = s;
+              }
+            if (need_tangent)
+              r.tangent = small_strain_stiffness_;
+            continue;
+          }
+        const Matrix<dim> F = Matrix<dim>::Identity() + to_matrix<dim>(requests[p].strain);
+        if (!(F.determinant() > 0))
+          {
+            r.status  = MaterialStatus::failed;
+            r.message = "neo-hookean: det F = " + std::to_string(F.determinant()) + " <= 0 (an inverted element)";
+            continue;
+          }
+        first_piola(F, r.stress, need_tangent ? &r.tangent : nullptr);
+      }
+  }
+
   void VonMisesParameters::validate() const
   {
     require(youngs_modulus > 0, "Young's modulus", youngs_modulus, "> 0");
@@ -188,6 +251,8 @@ namespace fe2dem::coupling
   template Tensor4<3>      tensor_from_voigt<3>(const Eigen::MatrixXd &);
   template class LinearElasticMaterial<2>;
   template class LinearElasticMaterial<3>;
+  template class NeoHookeanMaterial<2>;
+  template class NeoHookeanMaterial<3>;
   template class VonMisesModel<2>;
   template class VonMisesModel<3>;
 } // namespace fe2dem::coupling

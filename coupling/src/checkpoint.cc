@@ -405,8 +405,9 @@ namespace fe2dem::coupling
     d.wall_time = file.read_scalar<double>("/wall_time");
     const auto material_name = file.read_all<char>("/text/material");
     d.material               = std::string(material_name.begin(), material_name.end());
-    if (d.material != material.name())
-      file.fail("written with the material '" + d.material + "', the prm has '" + material.name() + "'");
+    if (d.material != checkpoint_material_name<dim>(material))
+      file.fail("written with the material '" + d.material + "', the prm has '" + checkpoint_material_name<dim>(material) +
+                "'");
     const auto header = file.read_all<char>("/text/history_header");
     d.history_header  = std::string(header.begin(), header.end());
     d.history_rows    = split(file.read_all<char>("/text/history_rows"));

@@ -1,4 +1,5 @@
 #include <fe2dem/coupling/dem_rve_material.h>
+#include <fe2dem/coupling/finite_strain.h>
 #include <fe2dem/micro/network_tangent.h>
 #include <fe2dem/micro/packing.h>
 #include <fe2dem/micro/packing_file.h>
@@ -79,16 +80,43 @@ namespace fe2dem::coupling
   }
 
   template <int dim, class Law>
+  PointAnswer<dim> DemPoint<dim, Law>::to_first_piola(PointAnswer<dim> a, const Mat<dim> &F) const
+  {
+    a.stress = first_piola_from_cauchy<dim>(to_matrix<dim>(a.stress), F);
+    return a;
+  }
+
+  template <int dim, class Law>
   PointAnswer<dim> DemPoint<dim, Law>::apply(const Tensor2<dim> &strain)
   {
-    const auto a = convert(rve_.apply_strain(to_matrix<dim>(strain)));
+    PointAnswer<dim> a;
+    if (finite_strain_)
+      {
+        const Mat<dim> F = deformation_gradient<dim>(strain);
+        a                = to_first_piola(convert(rve_.apply_deformation(F)), F);
+      }
+    else
+      a = convert(rve_.apply_strain(to_matrix<dim>(strain)));
     trial_steps_ = a.work;
     return a;
   }
 
   template <int dim, class Law>
+  Tensor4<dim> DemPoint<dim, Law>::affine_tangent() const
+  {
+    const Tensor4<dim> c = rve_.trial().affine_stiffness();
+    if (!finite_strain_)
+      return c;
+    const auto &state = rve_.trial();
+    return piola_tangent_from_spatial<dim>(c, to_matrix<dim>(symmetric_part<dim>(state.diagnostics().stress)),
+                                           state.cell().deformation());
+  }
+
+  template <int dim, class Law>
   std::optional<Tensor4<dim>> DemPoint<dim, Law>::relaxed_tangent() const
   {
+    if (finite_strain_)
+      return std::nullopt; // no geometric terms yet: refused with finite strain (PointPool::set_kinematics)
     micro::DemSystem<dim, Law> state = rve_.trial(); // the force pass it may need runs on the copy
     const auto                 network = micro::network_tangent(state);
     if (!network.ok)
@@ -102,6 +130,11 @@ namespace fe2dem::coupling
   template <int dim, class Law>
   PointAnswer<dim> DemPoint<dim, Law>::probe(const Tensor2<dim> &strain) const
   {
+    if (finite_strain_)
+      {
+        const Mat<dim> F = deformation_gradient<dim>(strain);
+        return to_first_piola(convert(rve_.probe_deformation(F)), F);
+      }
     return convert(rve_.probe(to_matrix<dim>(strain)));
   }
 
@@ -112,6 +145,8 @@ namespace fe2dem::coupling
     r.diagnostics = rve_.committed().diagnostics();
     r.stress      = r.diagnostics.stress;
     r.status      = RveStatus::converged;
+    if (finite_strain_)
+      return to_first_piola(convert(r), rve_.committed().cell().deformation());
     return convert(r);
   }
 

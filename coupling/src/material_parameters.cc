@@ -29,6 +29,11 @@ namespace fe2dem::coupling
       return std::make_unique<LinearElasticMaterial<dim>>(parse_matrix(m.stiffness_matrix, n_voigt<dim>));
     }
     template <int dim>
+    std::unique_ptr<MaterialEvaluator<dim>> create_neo_hookean(const MaterialParameters &m, MPI_Comm, PointStates)
+    {
+      return std::make_unique<NeoHookeanMaterial<dim>>(m.youngs_modulus, m.poisson_ratio);
+    }
+    template <int dim>
     std::unique_ptr<MaterialEvaluator<dim>> create_von_mises(const MaterialParameters &m, MPI_Comm, PointStates)
     {
       return std::make_unique<VonMisesMaterial<dim>>(
@@ -54,6 +59,10 @@ namespace fe2dem::coupling
     constexpr MaterialModel material_models[] = {
       FE2DEM_MATERIAL_MODEL("linear elastic", "isotropic (Young's modulus, Poisson's ratio)", create_linear_elastic),
       FE2DEM_MATERIAL_MODEL("anisotropic elastic", "the Voigt stiffness matrix below", create_anisotropic_elastic),
+      FE2DEM_MATERIAL_MODEL("neo-hookean",
+                            "compressible hyperelastic (Young's modulus, Poisson's ratio at small strain; Bonet & "
+                            "Wood 2008, Sec. 6.4.3), for finite strain",
+                            create_neo_hookean),
       FE2DEM_MATERIAL_MODEL("von mises", "J2 plasticity with linear isotropic hardening (Simo & Hughes 1998, Box 3.2)",
                             create_von_mises),
       FE2DEM_MATERIAL_MODEL("dem rve", "a periodic DEM RVE at every quadrature point (subsection DEM RVE)", create_dem_rve),
@@ -71,8 +80,8 @@ namespace fe2dem::coupling
         documentation += (&m == material_models ? "'" : "; '") + std::string(m.name) + "': " + m.description;
       }
     prm.declare_entry("model", "linear elastic", Selection(names), documentation + ". 2D is plane strain.", true);
-    prm.declare_entry("Young's modulus", "1e9", Double(), "E [Pa] (linear elastic, von mises)");
-    prm.declare_entry("Poisson's ratio", "0.3", Double(), "nu in (-1, 0.5) (linear elastic, von mises)");
+    prm.declare_entry("Young's modulus", "1e9", Double(), "E [Pa] (linear elastic, neo-hookean, von mises)");
+    prm.declare_entry("Poisson's ratio", "0.3", Double(), "nu in (-1, 0.5) (linear elastic, neo-hookean, von mises)");
     prm.declare_entry("stiffness matrix", "", Anything(),
                       "Voigt stiffness [Pa], rows separated by ';', symmetric positive definite. Order 3D: xx, yy, "
                       "zz, yz, xz, xy (6 x 6); 2D plane strain: xx, yy, xy (3 x 3); engineering shear strains.");

@@ -140,6 +140,10 @@ namespace fe2dem::macro
     prm.declare_entry("volumetric strain", "pointwise", Patterns::Selection("pointwise|cell mean"),
                       "cell mean: every Gauss point of a cell takes the cell's mean volumetric strain (B-bar, mean "
                       "dilatation), which keeps Q1 from locking under isochoric flow (plasticity, critical state)");
+    prm.declare_entry("kinematics", "small strain", Patterns::Selection("small strain|finite strain"),
+                      "finite strain: total Lagrangian; each material point gets F = I + Grad u and returns the first "
+                      "Piola-Kirchhoff stress and dP/dF; tractions are per reference area, pressures follow the "
+                      "deformed surface; stress outputs are Cauchy, strain outputs log V");
     prm.leave_subsection();
   }
 
@@ -149,6 +153,10 @@ namespace fe2dem::macro
     degree            = prm.get_integer("degree");
     quadrature_points = prm.get_integer("quadrature points");
     mean_dilatation   = prm.get("volumetric strain") == "cell mean";
+    finite_strain     = prm.get("kinematics") == "finite strain";
+    if (finite_strain && mean_dilatation)
+      throw InputError("Finite element/volumetric strain = cell mean is a small-strain operator (B-bar); with "
+                       "kinematics = finite strain use pointwise");
     prm.leave_subsection();
   }
 

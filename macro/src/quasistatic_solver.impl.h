@@ -5,6 +5,8 @@
 #pragma once
 
 #include <fe2dem/coupling/checkpoint.h>
+#include <fe2dem/coupling/finite_strain.h>
+#include <fe2dem/micro/rve.h>
 #include <fe2dem/macro/quasistatic_solver.h>
 #include <fe2dem/base/files.h>
 #include <fe2dem/base/errors.h>
@@ -148,6 +150,16 @@ namespace fe2dem::macro
           t[coupling::index2<dim>(i, j)] = s[i][j];
       return t;
     }
+    /// ... and a displacement gradient (finite strain).
+    template <int dim>
+    coupling::Tensor2<dim> to_tensor2(const Tensor<2, dim> &g)
+    {
+      coupling::Tensor2<dim> t;
+      for (unsigned int i = 0; i < dim; ++i)
+        for (unsigned int j = 0; j < dim; ++j)
+          t[coupling::index2<dim>(i, j)] = g[i][j];
+      return t;
+    }
 
     template <int dim>
     SymmetricTensor<4, dim> to_symmetric(const coupling::Tensor4<dim> &t)
@@ -206,6 +218,10 @@ namespace fe2dem::macro
       /// mean` their volumetric part is the cell's mean one (B-bar: Hughes 1980, IJNME 15:1413; Hughes,
       /// The Finite Element Method, 2000, Sec. 4.5.2): B_i + (mean div N_i - div N_i(x_q)) / dim 1.
       void     strain_operators(const FEValues<dim> &fe_values, std::vector<std::vector<SymmetricTensor<2, dim>>> &B) const;
+      /// Finite strain: G[i][q] = Grad N_i(X_q), the reference gradients.
+      void     gradient_operators(const FEValues<dim> &fe_values, std::vector<std::vector<Tensor<2, dim>>> &G) const;
+      /// What the material points of a cell get from `ghosted`: the strains (below), or H = Grad u.
+      void     point_inputs(const FEValues<dim> &fe_values, std::vector<coupling::Tensor2<dim>> &inputs) const;
       /// The material points' strains of a cell from `ghosted`, with the same volumetric part as B.
       void     point_strains(const FEValues<dim> &fe_values, std::vector<SymmetricTensor<2, dim>> &strains) const;
       /// The largest strain norm that du makes at a material point, and that point ("cell c, q k").

@@ -50,6 +50,62 @@ namespace fe2dem::macro
     }
 
     template <int dim>
+    void QuasistaticSolver<dim>::gradient_operators(const FEValues<dim>                          &fe_values,
+                                                    std::vector<std::vector<Tensor<2, dim>>> &G) const
+    {
+      const FEValuesExtractors::Vector displacement(0);
+      G.resize(fe_values.dofs_per_cell);
+      for (unsigned int i = 0; i < fe_values.dofs_per_cell; ++i)
+        {
+          G[i].resize(fe_values.n_quadrature_points);
+          for (unsigned int q = 0; q < fe_values.n_quadrature_points; ++q)
+            G[i][q] = fe_values[displacement].gradient(i, q);
+        }
+    }
+
+    template <int dim>
+    void QuasistaticSolver<dim>::point_inputs(const FEValues<dim> &fe_values, std::vector<coupling::Tensor2<dim>> &inputs) const
+    {
+      const unsigned int n_q = fe_values.n_quadrature_points;
+      inputs.resize(n_q);
+      if (prm.discretization.finite_strain)
+        {
+          std::vector<Tensor<2, dim>> gradients(n_q);
+          fe_values[FEValuesExtractors::Vector(0)].get_function_gradients(ghosted, gradients);
+          for (unsigned int q = 0; q < n_q; ++q)
+            inputs[q] = to_tensor2<dim>(gradients[q]);
+          return;
+        }
+      std::vector<SymmetricTensor<2, dim>> strains(n_q);
+      point_strains(fe_values, strains);
+      for (unsigned int q = 0; q < n_q; ++q)
+        inputs[q] = to_tensor2<dim>(strains[q]);
+    }
+
+    /// G : T, a shape-function gradient against a (full) material tensor.
+    template <int dim>
+    double contract(const Tensor<2, dim> &G, const coupling::Tensor2<dim> &T)
+    {
+      double s = 0;
+      for (unsigned int i = 0; i < dim; ++i)
+        for (unsigned int j = 0; j < dim; ++j)
+          s += G[i][j] * T[coupling::index2<dim>(i, j)];
+      return s;
+    }
+
+    /// A : G, a dP/dF tangent applied to a shape-function gradient.
+    template <int dim>
+    coupling::Tensor2<dim> apply(const coupling::Tensor4<dim> &A, const Tensor<2, dim> &G)
+    {
+      coupling::Tensor2<dim> r{};
+      for (unsigned int ij = 0; ij < dim * dim; ++ij)
+        for (unsigned int k = 0; k < dim; ++k)
+          for (unsigned int l = 0; l < dim; ++l)
+            r[ij] += A[ij * dim * dim + k * dim + l] * G[k][l];
+      return r;
+    }
+
+    template <int dim>
     typename QuasistaticSolver<dim>::Assembly
     QuasistaticSolver<dim>::assemble(const LA &u_owned, const AffineConstraints<double> &constraints, bool with_matrix,
                                      double time, double load_increment_from)
@@ -58,10 +114,12 @@ namespace fe2dem::macro
       ghosted = u_owned;
       const FEValuesExtractors::Vector displacement(0);
       FEValues<dim>     fe_values(mapping, fe, quadrature, update_gradients | update_JxW_values);
+      const bool        finite = prm.discretization.finite_strain;
       FEFaceValues<dim> fe_face(mapping, fe, face_quadrature,
-                                update_values | update_quadrature_points | update_normal_vectors | update_JxW_values);
+                                update_values | update_quadrature_points | update_normal_vectors | update_JxW_values |
+                                  (finite ? update_gradients : update_default));
       const unsigned int n_q = quadrature.size(), dofs_per_cell = fe.n_dofs_per_cell();
-      std::vector<SymmetricTensor<2, dim>> strains(n_q);
+      std::vector<coupling::Tensor2<dim>> inputs(n_q);
 
       {
         TimerOutput::Scope scope(timer, "material evaluate");
@@ -70,9 +128,9 @@ namespace fe2dem::macro
           if (cell->is_locally_owned())
             {
               fe_values.reinit(cell);
-              point_strains(fe_values, strains);
+              point_inputs(fe_values, inputs);
               for (unsigned int q = 0; q < n_q; ++q, ++k)
-                requests[k].strain = to_tensor2<dim>(strains[q]);
+                requests[k].strain = inputs[q];
             }
         material.evaluate(requests, with_matrix, responses);
       }
@@ -129,10 +187,13 @@ namespace fe2dem::macro
       std::vector<types::global_dof_index> dofs(dofs_per_cell);
       std::vector<std::vector<SymmetricTensor<2, dim>>> B;
       std::vector<SymmetricTensor<2, dim>>              c_grad(dofs_per_cell);
+      std::vector<std::vector<Tensor<2, dim>>>          G;                // finite strain: Grad N_i
+      std::vector<coupling::Tensor2<dim>>               a_grad(dofs_per_cell); // A : Grad N_j
+      std::vector<Tensor<2, dim>>                       face_gradients(face_quadrature.size());
       for (auto &f : neumann)
         f.function->set_time(time);
       std::array<double, dim * dim> stress_sum{}, strain_sum{};
-      double                        volume = 0;
+      double                        volume = 0, current_volume = 0; // the stress is averaged over the latter
       min_stress.fill(std::numeric_limits<double>::max());
       max_stress.fill(-std::numeric_limits<double>::max());
       std::size_t k = 0;
@@ -144,43 +205,74 @@ namespace fe2dem::macro
             cell_matrix   = 0;
             cell_internal = 0;
             cell_rhs      = 0;
-            strain_operators(fe_values, B);
+            if (finite)
+              gradient_operators(fe_values, G);
+            else
+              strain_operators(fe_values, B);
             std::array<double, dim * dim> cs{}, ce{};
-            double                        cell_volume = 0;
+            double                        cell_volume = 0, cell_current_volume = 0;
             for (unsigned int q = 0; q < n_q; ++q, ++k)
               {
-                const double                  jxw   = fe_values.JxW(q);
-                point_weights[k]                    = jxw;
-                const SymmetricTensor<2, dim> sigma = to_symmetric<dim>(responses[k].stress);
-                // Internal force f_i = int B_i : sigma, tangent K_ij = int B_i : C : B_j (step-18).
-                for (unsigned int i = 0; i < dofs_per_cell; ++i)
-                  cell_internal(i) += (B[i][q] * sigma) * jxw;
-                if (with_matrix)
+                const double jxw = fe_values.JxW(q);
+                point_weights[k] = jxw;
+                // what the output reports: the Cauchy stress over the current volume, the strain
+                coupling::Tensor2<dim> stress = responses[k].stress, strain = requests[k].strain;
+                double                 stress_weight = jxw;
+                if (finite)
                   {
-                    const SymmetricTensor<4, dim> C = to_symmetric<dim>(responses[k].tangent);
-                    for (unsigned int j = 0; j < dofs_per_cell; ++j)
-                      c_grad[j] = C * B[j][q];
+                    // Total Lagrangian (step-44; Holzapfel 2000, Sec. 8.4): f_i = int Grad N_i : P dV,
+                    // K_ij = int Grad N_i : A : Grad N_j dV with A = dP/dF.
+                    const auto &P = responses[k].stress;
                     for (unsigned int i = 0; i < dofs_per_cell; ++i)
-                      for (unsigned int j = 0; j < dofs_per_cell; ++j)
-                        cell_matrix(i, j) += (B[i][q] * c_grad[j]) * jxw;
+                      cell_internal(i) += contract<dim>(G[i][q], P) * jxw;
+                    if (with_matrix)
+                      {
+                        for (unsigned int j = 0; j < dofs_per_cell; ++j)
+                          a_grad[j] = apply<dim>(responses[k].tangent, G[j][q]);
+                        for (unsigned int i = 0; i < dofs_per_cell; ++i)
+                          for (unsigned int j = 0; j < dofs_per_cell; ++j)
+                            cell_matrix(i, j) += contract<dim>(G[i][q], a_grad[j]) * jxw;
+                      }
+                    const auto F  = coupling::deformation_gradient<dim>(requests[k].strain);
+                    stress        = coupling::cauchy_from_first_piola<dim>(P, F);
+                    strain        = coupling::to_tensor2<dim>(micro::hencky_strain<dim>(F));
+                    stress_weight = F.determinant() * jxw;
+                  }
+                else
+                  {
+                    const SymmetricTensor<2, dim> sigma = to_symmetric<dim>(responses[k].stress);
+                    // Internal force f_i = int B_i : sigma, tangent K_ij = int B_i : C : B_j (step-18).
+                    for (unsigned int i = 0; i < dofs_per_cell; ++i)
+                      cell_internal(i) += (B[i][q] * sigma) * jxw;
+                    if (with_matrix)
+                      {
+                        const SymmetricTensor<4, dim> C = to_symmetric<dim>(responses[k].tangent);
+                        for (unsigned int j = 0; j < dofs_per_cell; ++j)
+                          c_grad[j] = C * B[j][q];
+                        for (unsigned int i = 0; i < dofs_per_cell; ++i)
+                          for (unsigned int j = 0; j < dofs_per_cell; ++j)
+                            cell_matrix(i, j) += (B[i][q] * c_grad[j]) * jxw;
+                      }
                   }
                 for (unsigned int ij = 0; ij < dim * dim; ++ij)
                   {
-                    cs[ij] += responses[k].stress[ij] * jxw;
-                    ce[ij] += requests[k].strain[ij] * jxw;
-                    min_stress[ij] = std::min(min_stress[ij], responses[k].stress[ij]);
-                    max_stress[ij] = std::max(max_stress[ij], responses[k].stress[ij]);
+                    cs[ij] += stress[ij] * stress_weight;
+                    ce[ij] += strain[ij] * jxw;
+                    min_stress[ij] = std::min(min_stress[ij], stress[ij]);
+                    max_stress[ij] = std::max(max_stress[ij], stress[ij]);
                   }
                 cell_volume += jxw;
+                cell_current_volume += stress_weight;
               }
             for (unsigned int ij = 0; ij < dim * dim; ++ij)
               {
                 stress_sum[ij] += cs[ij];
                 strain_sum[ij] += ce[ij];
-                cell_stress[cell->active_cell_index()][ij] = cs[ij] / cell_volume;
+                cell_stress[cell->active_cell_index()][ij] = cs[ij] / cell_current_volume;
                 cell_strain[cell->active_cell_index()][ij] = ce[ij] / cell_volume;
               }
             volume += cell_volume;
+            current_volume += cell_current_volume;
 
             for (const auto &face : cell->face_iterators())
               if (face->at_boundary())
@@ -189,12 +281,24 @@ namespace fe2dem::macro
                     {
                       fe_face.reinit(cell, face);
                       Vector<double> value(n.pressure ? 1 : dim);
+                      // Finite strain: a pressure follows the deformed surface, n da = J F^-T N dA (Nanson;
+                      // Holzapfel 2000, eq. 2.54), a traction is per reference area (a dead load).
+                      const bool follower = finite && n.pressure;
+                      if (follower)
+                        fe_face[displacement].get_function_gradients(ghosted, face_gradients);
+                      auto area_normal = [&](unsigned int q) { // J F^-T N, or N
+                        if (!follower)
+                          return fe_face.normal_vector(q);
+                        const Tensor<2, dim> F = Tensor<2, dim>(unit_symmetric_tensor<dim>()) + face_gradients[q];
+                        return Tensor<1, dim>(determinant(F) * transpose(invert(F)) * fe_face.normal_vector(q));
+                      };
                       auto traction_at = [&](unsigned int q, double t) {
                         n.function->set_time(t);
                         n.function->vector_value(fe_face.quadrature_point(q), value);
                         Tensor<1, dim> traction;
+                        const Tensor<1, dim> normal = area_normal(q);
                         for (unsigned int d = 0; d < dim; ++d)
-                          traction[d] = n.pressure ? -value(0) * fe_face.normal_vector(q)[d] : value(d);
+                          traction[d] = n.pressure ? -value(0) * normal[d] : value(d);
                         return traction;
                       };
                       for (unsigned int q = 0; q < face_quadrature.size(); ++q)
@@ -204,6 +308,25 @@ namespace fe2dem::macro
                             traction -= traction_at(q, load_increment_from);
                           for (unsigned int i = 0; i < dofs_per_cell; ++i)
                             cell_rhs(i) += fe_face[displacement].value(i, q) * traction * fe_face.JxW(q);
+                          if (follower && with_matrix)
+                            {
+                              // The load stiffness: d(J F^-T)[dF] = J (tr(F^-1 dF) F^-T - F^-T dF^T F^-T)
+                              // (derived from dJ = J tr(F^-1 dF)), entering K = d f_int - d f_ext.
+                              n.function->set_time(time);
+                              const double         p     = n.function->value(fe_face.quadrature_point(q));
+                              const Tensor<2, dim> F     = Tensor<2, dim>(unit_symmetric_tensor<dim>()) + face_gradients[q];
+                              const Tensor<2, dim> F_inv = invert(F), F_inv_T = transpose(F_inv);
+                              const double         J     = determinant(F);
+                              for (unsigned int j = 0; j < dofs_per_cell; ++j)
+                                {
+                                  const Tensor<2, dim> dF = fe_face[displacement].gradient(j, q);
+                                  const Tensor<2, dim> d_cofactor =
+                                    J * (trace(F_inv * dF) * F_inv_T - F_inv_T * transpose(dF) * F_inv_T);
+                                  const Tensor<1, dim> d_traction = -p * (d_cofactor * fe_face.normal_vector(q));
+                                  for (unsigned int i = 0; i < dofs_per_cell; ++i)
+                                    cell_matrix(i, j) -= fe_face[displacement].value(i, q) * d_traction * fe_face.JxW(q);
+                                }
+                            }
                         }
                     }
             if (load_increment_from < 0)
@@ -223,10 +346,11 @@ namespace fe2dem::macro
       f_internal.compress(VectorOperation::add);
       f_reaction.compress(VectorOperation::add);
 
-      volume = Utilities::MPI::sum(volume, comm);
+      volume         = Utilities::MPI::sum(volume, comm);
+      current_volume = finite ? Utilities::MPI::sum(current_volume, comm) : volume;
       for (unsigned int ij = 0; ij < dim * dim; ++ij)
         {
-          average_stress[ij] = Utilities::MPI::sum(stress_sum[ij], comm) / volume;
+          average_stress[ij] = Utilities::MPI::sum(stress_sum[ij], comm) / current_volume;
           average_strain[ij] = Utilities::MPI::sum(strain_sum[ij], comm) / volume;
           min_stress[ij]     = Utilities::MPI::min(min_stress[ij], comm);
           max_stress[ij]     = Utilities::MPI::max(max_stress[ij], comm);

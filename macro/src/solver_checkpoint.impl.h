@@ -19,7 +19,7 @@ namespace fe2dem::macro
       d.step_size            = step_size;
       d.wall_time            = wall();
       d.n_ranks              = Utilities::MPI::n_mpi_processes(comm);
-      d.material             = material.name();
+      d.material             = coupling::checkpoint_material_name<dim>(material);
       d.history_header       = history_header;
       d.history_rows         = history_rows;
       d.newton_rows          = newton_rows;

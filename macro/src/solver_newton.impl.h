@@ -50,12 +50,25 @@ namespace fe2dem::macro
         if (cell->is_locally_owned())
           {
             fe_values.reinit(cell);
-            point_strains(fe_values, strains);
-            for (const auto &e : strains)
+            std::vector<double> norms;
+            if (prm.discretization.finite_strain) // the change of H = Grad u
               {
-                if (e.norm() > largest)
+                std::vector<coupling::Tensor2<dim>> inputs;
+                point_inputs(fe_values, inputs);
+                for (const auto &h : inputs)
+                  norms.push_back(std::sqrt(std::inner_product(h.begin(), h.end(), h.begin(), 0.0)));
+              }
+            else
+              {
+                point_strains(fe_values, strains);
+                for (const auto &e : strains)
+                  norms.push_back(e.norm());
+              }
+            for (const double norm : norms)
+              {
+                if (norm > largest)
                   {
-                    largest   = e.norm();
+                    largest   = norm;
                     k_largest = k;
                   }
                 ++k;

@@ -183,6 +183,8 @@ namespace fe2dem::macro
         requests[k].id = point_ids[k];
       cell_stress.assign(triangulation.n_active_cells(), {});
       cell_strain.assign(triangulation.n_active_cells(), {});
+      material.set_kinematics(prm.discretization.finite_strain ? coupling::Kinematics::finite_strain
+                                                               : coupling::Kinematics::small_strain);
       material.setup(point_ids);
     }
 

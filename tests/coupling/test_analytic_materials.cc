@@ -1,6 +1,8 @@
 // Analytic materials: stresses against hand results, algorithmic tangents against central differences
-// of the stress, the return map on the yield surface, commit/rollback semantics, input checks.
+// of the stress, the return map on the yield surface, commit/rollback semantics, input checks; the
+// neo-Hookean solid and the finite-strain tensors of coupling/finite_strain.h.
 #include <fe2dem/coupling/analytic_materials.h>
+#include <fe2dem/coupling/finite_strain.h>
 #include <fe2dem/micro/types.h>
 
 #include <gtest/gtest.h>
@@ -249,4 +251,184 @@ TEST_F(VonMises, LocalPoolProbesAPointWithoutAnAlgorithmicTangent)
   // point {4, 2} has yielded, {1, 0} has not: their tangents differ, and the probed ones say so
   EXPECT_GT(std::abs(a[0].tangent[0] - a[1].tangent[0]), 1e-3 * scale);
   EXPECT_THROW(probed.evaluate({{MaterialPointId{9, 9}, next}}, false, a), std::logic_error);
+}
+
+namespace
+{
+  /// A neo-Hookean point for probed_tangent: its input is H = F - I, its answer P.
+  template <int dim>
+  struct NeoHookeanProbePoint
+  {
+    const NeoHookeanMaterial<dim> *model;
+    PointAnswer<dim>               probe(const Tensor2<dim> &H) const
+    {
+      PointAnswer<dim> a;
+      model->first_piola(deformation_gradient<dim>(H), a.stress, nullptr);
+      a.work = 1;
+      return a;
+    }
+    Tensor4<dim> affine_tangent() const { return {}; }
+  };
+
+  template <int dim>
+  Matrix<dim> some_deformation()
+  {
+    Matrix<dim> F;
+    if constexpr (dim == 2)
+      F << 1.2, 0.3, -0.1, 0.9;
+    else
+      F << 1.2, 0.3, 0.0, -0.1, 0.9, 0.2, 0.1, -0.05, 1.1;
+    return F;
+  }
+
+  template <int dim>
+  void check_neo_hookean()
+  {
+    NeoHookeanMaterial<dim> m(1e7, 0.3);
+    const Matrix<dim>       F = some_deformation<dim>();
+    Tensor2<dim>            P;
+    Tensor4<dim>            A;
+    m.first_piola(F, P, &A);
+    // The exact dP/dF against central differences of P, and the same from the finite-strain probes
+    // of fd_tangent.h (forward, 4 or 9 of them).
+    Tensor4<dim> fd{};
+    const double h = 1e-6;
+    for (int k = 0; k < dim; ++k)
+      for (int l = 0; l < dim; ++l)
+        {
+          Matrix<dim> dF = Matrix<dim>::Zero();
+          dF(k, l)       = h;
+          Tensor2<dim> plus, minus;
+          m.first_piola(F + dF, plus, nullptr);
+          m.first_piola(F - dF, minus, nullptr);
+          set_gradient_column<dim>(fd, k, l, plus, minus, 2 * h);
+        }
+    EXPECT_LT(relative_difference<dim>(A, fd), 1e-8);
+    EXPECT_LT(major_asymmetry<dim>(A), 1e-14); // hyperelastic: A_iJkL = A_kLiJ
+
+    const NeoHookeanProbePoint<dim> point{&m};
+    const Tensor2<dim>              H = to_tensor2<dim>(F - Matrix<dim>::Identity());
+    ProbeStatistics                 stats;
+    const Tensor4<dim>              probed = probed_tangent<dim>(point, H, P, 1e-7, FiniteDifference::central, 0.0,
+                                                                 stats, Kinematics::finite_strain);
+    EXPECT_EQ(stats.probes, 2 * dim * dim);
+    EXPECT_LT(relative_difference<dim>(probed, A), 1e-7);
+
+    // Objectivity: P(Q F) = Q P(F) for a rotation Q; the Cauchy stress of P is symmetric.
+    const double angle = 0.7;
+    Matrix<dim>  Q     = Matrix<dim>::Identity();
+    Q(0, 0) = Q(1, 1) = std::cos(angle);
+    Q(0, 1)           = -std::sin(angle);
+    Q(1, 0)           = std::sin(angle);
+    Tensor2<dim> P_turned;
+    m.first_piola(Q * F, P_turned, nullptr);
+    EXPECT_LT((to_matrix<dim>(P_turned) - Q * to_matrix<dim>(P)).norm(), 1e-12 * to_matrix<dim>(P).norm());
+    const Matrix<dim> sigma = to_matrix<dim>(P) * F.transpose();
+    EXPECT_LT((sigma - sigma.transpose()).norm(), 1e-12 * sigma.norm());
+    EXPECT_LT((to_matrix<dim>(first_piola_from_cauchy<dim>(to_matrix<dim>(cauchy_from_first_piola<dim>(P, F)), F)) -
+               to_matrix<dim>(P))
+                .norm(),
+              1e-12 * to_matrix<dim>(P).norm());
+
+    // At F = I, P = 0 and A is the small-strain stiffness on symmetric directions; the small-strain
+    // kinematics give that linear elasticity.
+    Tensor4<dim> A0;
+    m.first_piola(Matrix<dim>::Identity(), P, &A0);
+    EXPECT_LT(to_matrix<dim>(P).norm(), 1e-6);
+    LinearElasticMaterial<dim> linear(isotropic_voigt_stiffness<dim>(1e7, 0.3));
+    EXPECT_LT(relative_difference<dim>(A0, linear.stiffness()), 1e-12);
+    const Tensor2<dim>               strain = symmetric_strain<dim>({1e-3, -2e-4, 3e-4, 1e-4, -2e-4, 5e-4});
+    std::vector<MaterialResponse<dim>> small, reference;
+    m.evaluate({{MaterialPointId{}, strain}}, true, small);
+    linear.evaluate({{MaterialPointId{}, strain}}, true, reference);
+    EXPECT_EQ(small[0].stress, reference[0].stress);
+    EXPECT_EQ(small[0].tangent, reference[0].tangent);
+
+    // An inverted element fails, named; finite strain is the material's own choice.
+    m.set_kinematics(Kinematics::finite_strain);
+    Tensor2<dim> inverted{};
+    inverted[0] = -2; // F_xx = -1
+    std::vector<MaterialResponse<dim>> r;
+    m.evaluate({{MaterialPointId{}, inverted}}, true, r);
+    EXPECT_EQ(r[0].status, MaterialStatus::failed);
+    EXPECT_NE(r[0].message.find("det F"), std::string::npos);
+  }
+} // namespace
+
+TEST(NeoHookean, ExactTangentProbedTangentObjectivityAndSmallStrainLimitIn2D) { check_neo_hookean<2>(); }
+TEST(NeoHookean, ExactTangentProbedTangentObjectivityAndSmallStrainLimitIn3D) { check_neo_hookean<3>(); }
+
+TEST(NeoHookean, MaterialsWithoutAFiniteStrainFormRefuseIt)
+{
+  LinearElasticMaterial<2> linear(isotropic_voigt_stiffness<2>(1e7, 0.3));
+  EXPECT_THROW(linear.set_kinematics(Kinematics::finite_strain), fe2dem::base::InputError);
+  EXPECT_NO_THROW(linear.set_kinematics(Kinematics::small_strain));
+  VonMisesMaterial<3> plastic(VonMisesParameters{1e7, 0.3, 1e5, 0});
+  EXPECT_THROW(plastic.set_kinematics(Kinematics::finite_strain), fe2dem::base::InputError);
+}
+
+TEST(FiniteStrainTensors, TheSpatialToPiolaTangentTurnsAStressWithARotation)
+{
+  // A pre-stressed material with no stiffness (c = 0) turned rigidly: sigma(Q) = Q sigma0 Q^T, so
+  // P(Q) = Q sigma0 and dP/dF at F = I along a skew W is W sigma0 (Jaumann rate, derived in
+  // finite_strain.h); a spin-free stretch along d gives J (tr(d) sigma0 - sigma0 d) (c = 0).
+  Matrix<3> sigma0;
+  sigma0 << -3, 1, 0.5, 1, -2, 0.2, 0.5, 0.2, -1;
+  const Tensor4<3> A = piola_tangent_from_spatial<3>(Tensor4<3>{}, sigma0, Matrix<3>::Identity());
+  Matrix<3>        W;
+  W << 0, -0.3, 0.2, 0.3, 0, -0.1, -0.2, 0.1, 0;
+  Matrix<3> d;
+  d << 0.1, 0.05, 0, 0.05, -0.2, 0.03, 0, 0.03, 0.4;
+  auto apply = [&](const Matrix<3> &dF) {
+    Matrix<3> r = Matrix<3>::Zero();
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j)
+        for (int k = 0; k < 3; ++k)
+          for (int l = 0; l < 3; ++l)
+            r(i, j) += A[index4<3>(i, j, k, l)] * dF(k, l);
+    return r;
+  };
+  EXPECT_LT((apply(W) - W * sigma0).norm(), 1e-14);
+  EXPECT_LT((apply(d) - (d.trace() * sigma0 - sigma0 * d)).norm(), 1e-14);
+  // Against differences of the exact P(exp(h W)) = exp(hW) sigma0, away from F = I too: at F1 = Q0 U.
+  const Matrix<3> F1 = some_deformation<3>();
+  const Tensor4<3> A1 = piola_tangent_from_spatial<3>(Tensor4<3>{}, sigma0, F1);
+  const double     h  = 1e-6;
+  // along dF = W F1 (a spin l = W): sigma turns, (I + hW) sigma0 (I - hW) to first order, J fixed
+  const Matrix<3> dF = W * F1;
+  Matrix<3>       r  = Matrix<3>::Zero();
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      for (int k = 0; k < 3; ++k)
+        for (int l = 0; l < 3; ++l)
+          r(i, j) += A1[index4<3>(i, j, k, l)] * dF(k, l);
+  const Matrix<3> plus  = to_matrix<3>(first_piola_from_cauchy<3>(
+                   (Matrix<3>::Identity() + h * W) * sigma0 * (Matrix<3>::Identity() - h * W), (Matrix<3>::Identity() + h * W) * F1)),
+                  minus = to_matrix<3>(first_piola_from_cauchy<3>(
+                   (Matrix<3>::Identity() - h * W) * sigma0 * (Matrix<3>::Identity() + h * W), (Matrix<3>::Identity() - h * W) * F1));
+  EXPECT_LT((r - (plus - minus) / (2 * h)).norm(), 1e-8 * sigma0.norm());
+}
+
+TEST(FiniteStrainTensors, TheFloorOfAPiolaTangentRaisesItsMaterialStiffnessOnly)
+{
+  // A = piola_tangent_from_spatial(c0, sigma, F) with c0 of one soft mode: the floor must give the A
+  // of the floored c0 (the same sigma and F), so the geometric terms stay as they were.
+  Matrix<2> sigma;
+  sigma << -1e5, 2e4, 2e4, -7e4;
+  Matrix<2> F;
+  F << 1.05, 0.1, -0.02, 0.97;
+  Tensor4<2> c0 = tensor_from_voigt<2>(isotropic_voigt_stiffness<2>(1e7, 0.3));
+  for (int i = 0; i < 2; ++i) // a near-singular shear: c_xyxy from 3.8e6 to 1e3
+    for (int j = 0; j < 2; ++j)
+      c0[index4<2>(i, 1 - i, j, 1 - j)] = 1e3;
+  Tensor4<2> floored = c0;
+  ASSERT_TRUE(floor_tangent_eigenvalues<2>(floored, 0.02));
+  Tensor4<2>         A        = piola_tangent_from_spatial<2>(c0, sigma, F);
+  const Tensor4<2>   expected = piola_tangent_from_spatial<2>(floored, sigma, F);
+  const Tensor2<2>   P        = first_piola_from_cauchy<2>(sigma, F);
+  const Tensor2<2>   H        = to_tensor2<2>(F - Matrix<2>::Identity());
+  ASSERT_TRUE(floor_piola_tangent_eigenvalues<2>(A, P, H, 0.02));
+  EXPECT_LT(relative_difference<2>(A, expected), 1e-12);
+  Tensor4<2> stiff = piola_tangent_from_spatial<2>(tensor_from_voigt<2>(isotropic_voigt_stiffness<2>(1e7, 0.3)), sigma, F);
+  EXPECT_FALSE(floor_piola_tangent_eigenvalues<2>(stiff, P, H, 0.02)); // nothing below the floor
 }

@@ -47,6 +47,36 @@ namespace fe2dem::coupling
     Tensor4<dim> stiffness_;
   };
 
+  /// Compressible neo-Hookean solid, Psi = mu/2 (I1 - 3 - 2 ln J) + lambda/2 (ln J)^2 (Bonet & Wood,
+  /// Nonlinear Continuum Mechanics for FEA, 2nd ed. 2008, Sec. 6.4.3): with finite strain P = mu (F -
+  /// F^-T) + lambda ln J F^-T and its exact dP/dF; with small strain its linearisation at F = I, linear
+  /// elasticity with the same Lame constants. lambda and mu from Young's modulus and Poisson's ratio.
+  template <int dim>
+  class NeoHookeanMaterial : public MaterialEvaluator<dim>
+  {
+  public:
+    /// Throws InputError naming the parameter when a value is out of range.
+    NeoHookeanMaterial(double youngs_modulus, double poisson_ratio);
+
+    std::string name() const override { return "neo-hookean"; }
+    void        setup(const std::vector<MaterialPointId> &) override {}
+    /// A request whose F has det F <= 0 fails (no stress: the element inverted).
+    void        evaluate(const std::vector<MaterialRequest<dim>> &requests, bool need_tangent,
+                         std::vector<MaterialResponse<dim>> &responses) override;
+    void        commit() override {}
+    void        rollback() override {}
+
+    /// P and A_iJkL = dP_iJ/dF_kL at F (det F > 0).
+    void first_piola(const Matrix<dim> &F, Tensor2<dim> &P, Tensor4<dim> *A) const;
+
+  protected:
+    void accept_kinematics(Kinematics) override {} // both
+
+  private:
+    double       lambda_, mu_;
+    Tensor4<dim> small_strain_stiffness_;
+  };
+
   struct VonMisesParameters
   {
     double youngs_modulus    = 0;

@@ -39,6 +39,14 @@ namespace fe2dem::coupling
     std::vector<double>        cell_values, cell_coordinates;
   };
 
+  /// The material as a checkpoint names it: MaterialEvaluator::name(), and ", finite strain" with those
+  /// kinematics (a point's committed input is then H = F - I, not a strain).
+  template <int dim>
+  std::string checkpoint_material_name(const MaterialEvaluator<dim> &material)
+  {
+    return material.name() + (material.kinematics() == Kinematics::finite_strain ? ", finite strain" : "");
+  }
+
   /// Collective: writes the data and the committed state of every point the material holds.
   template <int dim>
   void write_checkpoint(MPI_Comm comm, const std::string &path, const CheckpointData &local,

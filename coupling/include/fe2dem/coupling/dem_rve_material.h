@@ -47,13 +47,17 @@ namespace fe2dem::coupling
   public:
     explicit DemPoint(const micro::Rve<dim, Law> &rve);
 
+    /// Finite strain: apply and probe take H = F - I (the cell driven to F H0 along a constant velocity
+    /// gradient, micro::Rve::apply_deformation) and answer P = J sigma F^-T.
+    void             set_kinematics(Kinematics kinematics) { finite_strain_ = kinematics == Kinematics::finite_strain; }
     PointAnswer<dim> apply(const Tensor2<dim> &strain);
     PointAnswer<dim> probe(const Tensor2<dim> &strain) const;
     PointAnswer<dim> committed_answer() const;
     void             commit();
     void             rollback() { rve_.rollback(); }
-    /// The affine contact-stiffness tangent of the trial (or committed) state, no probes.
-    Tensor4<dim>     affine_tangent() const { return rve_.trial().affine_stiffness(); }
+    /// The affine contact-stiffness tangent of the trial (or committed) state, no probes; with finite
+    /// strain as dP/dF of a Jaumann rate with that stiffness (coupling/finite_strain.h).
+    Tensor4<dim>     affine_tangent() const;
     /// The relaxed tangent of the trial state's contact network (micro/network_tangent.h), none where the
     /// network cannot give one (no contacts, rolling resistance, a singular network).
     std::optional<Tensor4<dim>> relaxed_tangent() const;
@@ -76,11 +80,14 @@ namespace fe2dem::coupling
 
   private:
     PointAnswer<dim> convert(const micro::RveResponse<dim> &r) const;
+    /// With finite strain: the answer's Cauchy stress as P at F.
+    PointAnswer<dim> to_first_piola(PointAnswer<dim> a, const micro::Mat<dim> &F) const;
 
     micro::Rve<dim, Law>         rve_;
     typename Law::Parameters     setup_law_;
     micro::IntegrationParameters setup_integration_;
     double               trial_steps_ = 0, committed_steps_ = 0;
+    bool                 finite_strain_ = false;
   };
 
   /// Loads the DEM state of the bytes DemPoint::save wrote (one point of a checkpoint) into `system`,

@@ -3,6 +3,7 @@
 // (3 in 2D, 6 in 3D), forward or central, and the measured noise of the result.
 #pragma once
 
+#include <fe2dem/coupling/finite_strain.h>
 #include <fe2dem/coupling/material.h>
 
 #include <Eigen/Dense>
@@ -40,6 +41,35 @@ namespace fe2dem::coupling
     else
       d[index2<dim>(k, l)] = d[index2<dim>(l, k)] = 0.5 * h;
     return d;
+  }
+
+  /// Finite strain (Kinematics::finite_strain): every component of F, 4 in 2D, 9 in 3D.
+  template <int dim>
+  std::vector<std::pair<int, int>> gradient_directions()
+  {
+    std::vector<std::pair<int, int>> d;
+    for (int k = 0; k < dim; ++k)
+      for (int l = 0; l < dim; ++l)
+        d.emplace_back(k, l);
+    return d;
+  }
+
+  template <int dim>
+  Tensor2<dim> gradient_direction(int k, int l, double h)
+  {
+    Tensor2<dim> d{};
+    d[index2<dim>(k, l)] = h;
+    return d;
+  }
+
+  /// A_ijkl = (P_plus - P_minus)_ij / step: no symmetry (P is not symmetric, nor A in its minor indices).
+  template <int dim>
+  void set_gradient_column(Tensor4<dim> &A, int k, int l, const Tensor2<dim> &P_plus, const Tensor2<dim> &P_minus,
+                           double step)
+  {
+    for (int i = 0; i < dim; ++i)
+      for (int j = 0; j < dim; ++j)
+        A[index4<dim>(i, j, k, l)] = (P_plus[index2<dim>(i, j)] - P_minus[index2<dim>(i, j)]) / step;
   }
 
   template <int dim>
@@ -152,6 +182,43 @@ namespace fe2dem::coupling
         }
     return true;
   }
+  /// The floor above for a dP/dF tangent (finite strain) at P and H = F - I: it raises the spatial
+  /// material stiffness c that A holds, c : d = sym((A : d F) F^T / J - tr(d) sigma + sigma d) for a
+  /// symmetric d (the inverse of piola_tangent_from_spatial, coupling/finite_strain.h), and keeps the
+  /// geometric terms of A (the rotation of a pre-stressed point has a negative curvature of its own).
+  template <int dim>
+  bool floor_piola_tangent_eigenvalues(Tensor4<dim> &A, const Tensor2<dim> &P, const Tensor2<dim> &H, double floor_ratio)
+  {
+    if (!(floor_ratio > 0))
+      return false;
+    const Matrix<dim> F = deformation_gradient<dim>(H), sigma = to_matrix<dim>(cauchy_from_first_piola<dim>(P, F));
+    const double      J = F.determinant();
+    Tensor4<dim>      c{};
+    for (const auto &[k, l] : strain_directions<dim>())
+      {
+        const Matrix<dim> d  = to_matrix<dim>(strain_direction<dim>(k, l, 1.0));
+        const Matrix<dim> dF = d * F;
+        Matrix<dim>       dP = Matrix<dim>::Zero();
+        for (int i = 0; i < dim; ++i)
+          for (int j = 0; j < dim; ++j)
+            for (int a = 0; a < dim; ++a)
+              for (int b = 0; b < dim; ++b)
+                dP(i, j) += A[index4<dim>(i, j, a, b)] * dF(a, b);
+        const Matrix<dim> c_d = dP * F.transpose() / J - d.trace() * sigma + sigma * d;
+        set_tangent_column<dim>(c, k, l, to_tensor2<dim>(c_d), Tensor2<dim>{}, 1.0); // symmetrised
+      }
+    Tensor4<dim> raised = c;
+    if (!floor_tangent_eigenvalues<dim>(raised, floor_ratio))
+      return false;
+    Tensor4<dim> change;
+    for (std::size_t n = 0; n < change.size(); ++n)
+      change[n] = raised[n] - c[n];
+    const Tensor4<dim> dA = piola_tangent_from_spatial<dim>(change, Matrix<dim>::Zero(), F);
+    for (std::size_t n = 0; n < A.size(); ++n)
+      A[n] += dA[n];
+    return true;
+  }
+
   /// What the probes of a step's tangents cost (work: the points' own measure, e.g. DEM steps) and found.
   struct ProbeStatistics
   {
@@ -162,15 +229,27 @@ namespace fe2dem::coupling
     double asymmetry = 0, forward_backward = 0; ///< the largest major asymmetry and forward/backward difference
   };
 
-  /// The tangent of `point` at its trial strain from probes to strain +- h d_kl (above). A probe that
+  /// The tangent of `point` at its trial strain from probes to strain +- h d_kl (above); with finite
+  /// strain, dP/dF from probes of H +- h e_k e_l^T in each of the dim^2 components. A probe that
   /// fails (an RVE that comes apart under the extra strain) is replaced by the one on the other side;
   /// if both fail, by probes of h/8 and h/64; if those fail too, the tangent is the point's affine
   /// one. The trial itself did not fail, so the step goes on: the tangent steers Newton only.
   template <int dim, class Point>
   Tensor4<dim> probed_tangent(const Point &point, const Tensor2<dim> &strain, const Tensor2<dim> &stress,
                               double probe_size, FiniteDifference scheme, double tangent_floor,
-                              ProbeStatistics &stats)
+                              ProbeStatistics &stats, Kinematics kinematics = Kinematics::small_strain)
   {
+    const bool finite = kinematics == Kinematics::finite_strain;
+    auto       direction_of = [finite](int k, int l, double h) {
+      return finite ? gradient_direction<dim>(k, l, h) : strain_direction<dim>(k, l, h);
+    };
+    auto set_column = [finite](Tensor4<dim> &T, int k, int l, const Tensor2<dim> &plus, const Tensor2<dim> &minus,
+                               double step) {
+      if (finite)
+        set_gradient_column<dim>(T, k, l, plus, minus, step);
+      else
+        set_tangent_column<dim>(T, k, l, plus, minus, step);
+    };
     Tensor4<dim> C{}, forward{}, backward{};
     bool         one_sided = false;
     auto         probe   = [&](const Tensor2<dim> &d, double sign) {
@@ -179,17 +258,17 @@ namespace fe2dem::coupling
       ++stats.probes;
       return a;
     };
-    for (const auto &[k, l] : strain_directions<dim>())
+    for (const auto &[k, l] : finite ? gradient_directions<dim>() : strain_directions<dim>())
       {
         int tries = 0; // probes of h, h/8, h/64
         for (double h = probe_size; ; h /= 8, ++tries)
           {
-            const Tensor2<dim> d    = strain_direction<dim>(k, l, h);
+            const Tensor2<dim> d    = direction_of(k, l, h);
             const auto         plus = probe(d, 1.0);
             const bool central = scheme == FiniteDifference::central;
             if (plus.status != MaterialStatus::failed && !central)
               {
-                set_tangent_column<dim>(C, k, l, plus.stress, stress, h);
+                set_column(C, k, l, plus.stress, stress, h);
                 break;
               }
             const auto minus = probe(d, -1.0);
@@ -202,14 +281,14 @@ namespace fe2dem::coupling
                 return point.affine_tangent();
               }
             if (plus.status == MaterialStatus::failed)
-              set_tangent_column<dim>(C, k, l, stress, minus.stress, h), one_sided = true;
+              set_column(C, k, l, stress, minus.stress, h), one_sided = true;
             else if (minus.status == MaterialStatus::failed)
-              set_tangent_column<dim>(C, k, l, plus.stress, stress, h), one_sided = true;
+              set_column(C, k, l, plus.stress, stress, h), one_sided = true;
             else
               {
-                set_tangent_column<dim>(C, k, l, plus.stress, minus.stress, 2 * h);
-                set_tangent_column<dim>(forward, k, l, plus.stress, stress, h);
-                set_tangent_column<dim>(backward, k, l, stress, minus.stress, h);
+                set_column(C, k, l, plus.stress, minus.stress, 2 * h);
+                set_column(forward, k, l, plus.stress, stress, h);
+                set_column(backward, k, l, stress, minus.stress, h);
               }
             break;
           }
@@ -219,7 +298,8 @@ namespace fe2dem::coupling
     stats.asymmetry = std::max(stats.asymmetry, major_asymmetry<dim>(C));
     if (scheme == FiniteDifference::central && !one_sided)
       stats.forward_backward = std::max(stats.forward_backward, relative_difference<dim>(forward, backward));
-    if (floor_tangent_eigenvalues<dim>(C, tangent_floor))
+    if (finite ? floor_piola_tangent_eigenvalues<dim>(C, stress, strain, tangent_floor)
+               : floor_tangent_eigenvalues<dim>(C, tangent_floor))
       ++stats.raised;
     return C;
   }

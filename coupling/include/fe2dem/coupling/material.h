@@ -4,6 +4,7 @@
 // Analytic materials and the DEM RVE pool implement the same interface. No deal.II, no FE header.
 #pragma once
 
+#include <fe2dem/base/errors.h>
 #include <fe2dem/coupling/tensor.h>
 
 #include <array>
@@ -59,17 +60,25 @@ namespace fe2dem::coupling
     failed            ///< no usable answer: the macro step has to be cut back
   };
 
+  /// What the macro solver sends and what it needs back (MaterialEvaluator::set_kinematics).
+  enum class Kinematics
+  {
+    small_strain, ///< in: the small strain eps; out: the Cauchy stress and d sigma / d eps
+    finite_strain ///< in: the displacement gradient H = F - I (full); out: the first Piola-Kirchhoff
+                  ///< stress P = J sigma F^-T and A_iJkL = d P_iJ / d F_kL (no minor symmetry)
+  };
+
   template <int dim>
   struct MaterialRequest
   {
     MaterialPointId id;
-    Tensor2<dim>    strain{}; ///< total small strain from the initial state
+    Tensor2<dim>    strain{}; ///< total small strain from the initial state, or H = F - I (finite strain)
   };
 
   template <int dim>
   struct MaterialResponse
   {
-    Tensor2<dim>   stress{};
+    Tensor2<dim>   stress{};  ///< Cauchy stress, or P (finite strain)
     Tensor4<dim>   tangent{}; ///< filled when the evaluation asked for it
     MaterialStatus status = MaterialStatus::converged;
     std::string    message;   ///< why, when the status is not converged
@@ -93,6 +102,14 @@ namespace fe2dem::coupling
     virtual ~MaterialEvaluator() = default;
 
     virtual std::string name() const = 0;
+    /// Called before setup: what requests and responses hold (Kinematics). A material without a
+    /// finite-strain form refuses it (base::InputError).
+    void       set_kinematics(Kinematics kinematics)
+    {
+      accept_kinematics(kinematics);
+      kinematics_ = kinematics;
+    }
+    Kinematics kinematics() const { return kinematics_; }
     /// The material points held on this rank's cells; called once before anything else.
     virtual void setup(const std::vector<MaterialPointId> &local_points) = 0;
     /// Trial state of each point for its strain, from the point's last committed state.
@@ -141,5 +158,18 @@ namespace fe2dem::coupling
     /// Figures of the work done since the previous call (DEM steps, wall time, tangent noise), for
     /// history.csv and the progress line; the same names on every call and every rank.
     virtual std::vector<std::pair<std::string, double>> step_statistics() { return {}; }
+
+  protected:
+    /// Throws base::InputError when the material cannot work with these kinematics; the default has
+    /// small strain only.
+    virtual void accept_kinematics(Kinematics kinematics)
+    {
+      if (kinematics != Kinematics::small_strain)
+        throw base::InputError("Finite element/kinematics = finite strain: the material '" + name() +
+                               "' has no finite-strain form");
+    }
+
+  private:
+    Kinematics kinematics_ = Kinematics::small_strain;
   };
 } // namespace fe2dem::coupling

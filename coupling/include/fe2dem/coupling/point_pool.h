@@ -64,6 +64,16 @@ namespace fe2dem::coupling
     : std::true_type
   {};
 
+  /// A Point with a finite-strain form: void set_kinematics(Kinematics), after which apply and probe take
+  /// H = F - I and answer P (coupling/material.h).
+  template <class Point, class = void>
+  struct has_finite_strain : std::false_type
+  {};
+  template <class Point>
+  struct has_finite_strain<Point, std::void_t<decltype(std::declval<Point &>().set_kinematics(Kinematics::finite_strain))>>
+    : std::true_type
+  {};
+
   struct PoolParameters
   {
     FiniteDifference scheme     = FiniteDifference::forward;
@@ -100,6 +110,22 @@ namespace fe2dem::coupling
 
     std::string name() const override { return name_; }
 
+  protected:
+    void accept_kinematics(Kinematics kinematics) override
+    {
+      if (kinematics == Kinematics::finite_strain)
+        {
+          if constexpr (!has_finite_strain<Point>::value)
+            MaterialEvaluator<dim>::accept_kinematics(kinematics); // refuses
+          const std::string what = "Finite element/kinematics = finite strain: ";
+          if (parameters_.strategy == TangentStrategy::relaxed)
+            throw base::InputError(what + "the relaxed tangent has no finite-strain form yet (its geometric terms); "
+                                          "use tangent = full newton, modified newton or affine");
+        }
+    }
+
+  public:
+
     /// The factory of points that a saved state overwrites at once (a point moved here by rebalance()):
     /// it may skip what the state replaces, e.g. a DEM packing's compaction. Default: the factory.
     void set_loading_factory(Factory factory) { loading_factory_ = std::move(factory); }
@@ -128,7 +154,7 @@ namespace fe2dem::coupling
         {
           try
             {
-              owned_.push_back(Entry{all_ids_[k], factory_(all_ids_[k]), false, false, {}, {}, {}, {}, {}, {}, 0.0});
+              owned_.push_back(Entry{all_ids_[k], configured(factory_(all_ids_[k])), false, false, {}, {}, {}, {}, {}, {}, 0.0});
             }
           catch (const std::exception &e)
             {
@@ -305,7 +331,7 @@ namespace fe2dem::coupling
       for (std::size_t at = 0; at < incoming.size();)
         {
           const auto record = decode_point_state<dim>(incoming, at, &at);
-          Entry      e{record.id, (loading_factory_ ? loading_factory_ : factory_)(record.id), false, false, {}, {}, {}, {}, {}, {}, 0.0};
+          Entry      e{record.id, configured((loading_factory_ ? loading_factory_ : factory_)(record.id)), false, false, {}, {}, {}, {}, {}, {}, 0.0};
           unpack(record, e);
           kept.push_back(std::move(e));
         }
@@ -482,6 +508,14 @@ namespace fe2dem::coupling
       double relaxed = 0, relaxed_fallbacks = 0; ///< relaxed tangents given, and probed instead (none there)
     };
 
+    /// A new point with the pool's kinematics.
+    Point configured(Point point) const
+    {
+      if constexpr (has_finite_strain<Point>::value)
+        point.set_kinematics(this->kinematics());
+      return point;
+    }
+
     /// An entry's committed state as bytes (moves and checkpoints: point_state_codec.h).
     static std::vector<char> pack(const Entry &e)
     {
@@ -605,7 +639,7 @@ namespace fe2dem::coupling
           if (!e.tangent_valid || (fresh && !(e.tangent_strain == request.strain)))
             {
               e.tangent = probed_tangent<dim>(e.point, request.strain, a.stress, parameters_.probe_size,
-                                              parameters_.scheme, parameters_.tangent_floor, stats_);
+                                              parameters_.scheme, parameters_.tangent_floor, stats_, this->kinematics());
               e.tangent_valid  = true;
               e.tangent_strain = request.strain;
             }

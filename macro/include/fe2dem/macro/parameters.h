@@ -33,6 +33,8 @@ namespace fe2dem::macro
     unsigned int degree = 1, quadrature_points = 0; ///< 0: degree + 1 Gauss points per direction
     /// Every Gauss point of a cell takes the cell's mean volumetric strain (B-bar), not its own.
     bool mean_dilatation = false;
+    /// Total Lagrangian (finite strain): the materials get H = Grad u and answer P (coupling/material.h).
+    bool finite_strain = false;
 
     static void declare(dealii::ParameterHandler &prm);
     void        parse(dealii::ParameterHandler &prm);

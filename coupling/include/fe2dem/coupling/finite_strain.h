@@ -1,0 +1,77 @@
+// Finite-strain quantities at the coupling boundary (Kinematics::finite_strain, coupling/material.h):
+// the deformation gradient of a displacement gradient, the first Piola-Kirchhoff stress of a Cauchy
+// stress and back, and dP/dF from a spatial tangent. 2D is plane strain (F_zz = 1), so J = det F of
+// the in-plane block. P = J sigma F^-T: Holzapfel, Nonlinear Solid Mechanics (2000), eq. 3.8.
+#pragma once
+
+#include <fe2dem/coupling/tensor.h>
+
+#include <Eigen/LU>
+
+namespace fe2dem::coupling
+{
+  /// F = I + H.
+  template <int dim>
+  Matrix<dim> deformation_gradient(const Tensor2<dim> &H)
+  {
+    return Matrix<dim>::Identity() + to_matrix<dim>(H);
+  }
+
+  template <int dim>
+  Tensor2<dim> to_tensor2(const Matrix<dim> &m)
+  {
+    Tensor2<dim> t;
+    for (int i = 0; i < dim; ++i)
+      for (int j = 0; j < dim; ++j)
+        t[index2<dim>(i, j)] = m(i, j);
+    return t;
+  }
+
+  /// P = J sigma F^-T (Holzapfel 2000, eq. 3.8).
+  template <int dim>
+  Tensor2<dim> first_piola_from_cauchy(const Matrix<dim> &sigma, const Matrix<dim> &F)
+  {
+    return to_tensor2<dim>(F.determinant() * sigma * F.inverse().transpose());
+  }
+
+  /// sigma = P F^T / J, symmetrised (P F^T is symmetric for a balanced stress; the FD noise is not).
+  template <int dim>
+  Tensor2<dim> cauchy_from_first_piola(const Tensor2<dim> &P, const Matrix<dim> &F)
+  {
+    const Matrix<dim> s = to_matrix<dim>(P) * F.transpose() / F.determinant();
+    return symmetric_part<dim>(s);
+  }
+
+  /// A_iJkL = d P_iJ / d F_kL of a material whose Cauchy stress moves with the Jaumann rate
+  /// sigma' = c : d + w sigma - sigma w (d, w: symmetric and skew parts of l = dF F^-1). From
+  /// P = J sigma F^-T: dP = J (tr(l) sigma + d sigma - sigma l^T) F^-T (dJ = J tr l, d F^-T = -l^T F^-T;
+  /// derived here; the Jaumann rate: Holzapfel 2000, Sec. 5.3). A cheap tangent for steering Newton (the affine tangent of a
+  /// DEM RVE, or where probes failed), exact for a material whose c is that of its Jaumann rate.
+  template <int dim>
+  Tensor4<dim> piola_tangent_from_spatial(const Tensor4<dim> &c, const Matrix<dim> &sigma, const Matrix<dim> &F)
+  {
+    const Matrix<dim> F_inv = F.inverse();
+    const double      J     = F.determinant();
+    Tensor4<dim>      A{};
+    for (int k = 0; k < dim; ++k)
+      for (int L = 0; L < dim; ++L)
+        {
+          // dF = e_k e_L^T: l = e_k (row L of F^-1)
+          Matrix<dim> l = Matrix<dim>::Zero();
+          l.row(k)      = F_inv.row(L);
+          const Matrix<dim> d = 0.5 * (l + l.transpose()), w = 0.5 * (l - l.transpose());
+          Matrix<dim>       c_d = Matrix<dim>::Zero();
+          for (int i = 0; i < dim; ++i)
+            for (int j = 0; j < dim; ++j)
+              for (int a = 0; a < dim; ++a)
+                for (int b = 0; b < dim; ++b)
+                  c_d(i, j) += c[index4<dim>(i, j, a, b)] * d(a, b);
+          const Matrix<dim> dsigma = c_d + w * sigma - sigma * w;
+          const Matrix<dim> dP     = J * (l.trace() * sigma + dsigma - sigma * l.transpose()) * F_inv.transpose();
+          for (int i = 0; i < dim; ++i)
+            for (int J_ = 0; J_ < dim; ++J_)
+              A[index4<dim>(i, J_, k, L)] = dP(i, J_);
+        }
+    return A;
+  }
+} // namespace fe2dem::coupling

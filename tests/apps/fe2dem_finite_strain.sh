@@ -1,0 +1,117 @@
+#!/usr/bin/env bash
+# FE2 with finite strain (issue 27, part 3): a one-element and a 2 x 2 mesh held at u = (F(t) - I) X on
+# every side, F a shear-compression and then a rigid rotation of it by 30 degrees, reproduce fe2dem-rve's
+# `deformation path` program on the same F, at 1 and 2 ranks; the rotation turns the FE2 stress with
+# it (sigma = Q sigma0 Q^T); finite strain refuses the relaxed tangent and a checkpoint of the other
+# kinematics, by name.
+# usage: fe2dem_finite_strain.sh FE2DEM FE2DEM_RVE MPIEXEC   (KEEP_WORK=DIR: work in DIR and keep it)
+set -u
+here=$(cd "$(dirname "$0")" && pwd)
+fe2dem=$1; rve=$2; mpiexec=$3
+work=${KEEP_WORK:-$(mktemp -d)}; [ -n "${KEEP_WORK:-}" ] || trap 'rm -rf "$work"' EXIT
+fail() { echo "FAIL: $*"; exit 1; }
+cd "$work" || exit 1
+
+source "$here/fe2_case.sh"
+
+# F(t): t <= 0.5: I + 2t (F1 - I), F1 = (0.996, 0.002; 0, 1.002); t > 0.5: Q((t - 0.5) pi/3) F1.
+printf '# F_xx, F_xy, F_yx, F_yy\n' > path.csv
+python3 - >> path.csv <<'PY'
+import math
+for t in (0.25, 0.5, 0.75, 1.0):
+    if t <= 0.5:
+        F = [1 - 0.008 * t, 0.004 * t, 0.0, 1 + 0.004 * t]
+    else:
+        a = (t - 0.5) * math.pi / 3
+        c, s = math.cos(a), math.sin(a)
+        F = [0.996 * c, 0.002 * c - 1.002 * s, 0.996 * s, 0.002 * s + 1.002 * c]
+    print(*(repr(v) for v in F), sep=", ")
+PY
+cat > rve.prm <<PRM
+subsection Packing
+  set dimension = 2
+  set number of particles = 100
+  set seed = 1
+end
+subsection Contact law
+  set law = linear
+$law
+end
+subsection Integration
+$integration
+end
+subsection Preparation
+  set target pressure = 1e5
+end
+subsection Loading
+  set program = deformation path
+  set deformation path file = $work/path.csv
+  set steps per increment = 1000
+  set local damping = 0.1
+end
+subsection Output
+  set folder = $work/rve
+end
+PRM
+"$rve" rve.prm > rve.log 2>&1 || fail "fe2dem-rve: $(tail -3 rve.log)"
+
+finite=""
+for b in 0 1 2 3; do
+  finite="$finite
+  subsection Boundary $((b + 1))
+    set boundary id = $b
+    set type = displacement
+    set function = (t<=0.5 ? -0.008*t*x + 0.004*t*y : (0.996*cos((t-0.5)*pi/3) - 1)*x + (0.002*cos((t-0.5)*pi/3) - 1.002*sin((t-0.5)*pi/3))*y); (t<=0.5 ? 0.004*t*y : 0.996*sin((t-0.5)*pi/3)*x + (0.002*sin((t-0.5)*pi/3) + 1.002*cos((t-0.5)*pi/3) - 1)*y)
+  end"
+done
+kinematics() { sed -i 's/^subsection Geometry/subsection Finite element\n  set kinematics = finite strain\nend\nsubsection Geometry/' "$1"; }
+write_fe2 one "1, 1" "$finite" "" "  set checkpoint every = 1"; kinematics one.prm
+write_fe2 four "2, 2" "$finite"; kinematics four.prm
+for run in "one 1" "four 1" "four 2"; do
+  set -- $run
+  "$mpiexec" -np "$2" "$fe2dem" "$1.prm" > "$1-$2.log" 2>&1 || fail "fe2dem $1 on $2 ranks: $(tail -5 "$1-$2.log")"
+  python3 - "$work/rve/rve.csv" "$work/$1/history.csv" "$1 on $2 ranks" <<'PY' || fail "finite-strain FE2 and fe2dem-rve differ"
+import csv, math, sys
+rve = [r for r in csv.DictReader(l for l in open(sys.argv[1]) if not l.startswith("#"))]
+fe2 = list(csv.DictReader(open(sys.argv[2])))
+assert len(rve) == 5 and len(fe2) == 5, (len(rve), len(fe2))
+worst = strain = 0.0
+for a, b in zip(rve[1:], fe2[1:]):
+    scale = max(abs(float(a["sigma_xx"])), abs(float(a["sigma_yy"])))
+    for c in ("xx", "xy", "yy"):
+        worst = max(worst, abs(float(a["sigma_" + c]) - float(b["stress_" + c])) / scale)
+        strain = max(strain, abs(float(a["eps_" + c]) - float(b["strain_" + c])))  # both log V
+    assert float(b["dem_steps"]) > 0
+assert worst < 1e-9, worst
+assert strain < 1e-12, strain
+# t = 0.75 -> 1 is a rigid rotation by 15 degrees: the FE2 stress turns with it, up to what the RVE's
+# 1000 driving steps and relaxation change in a packing not at rest (measured 3.8e-7; the DEM turns
+# its state to 1e-10, micro/ tests
+# Objectivity.*, and the small-strain solver would read the turn as a strain of 0.13)
+s0, s1 = fe2[3], fe2[4]
+q = math.pi / 12
+c, s = math.cos(q), math.sin(q)
+S = [[float(s0["stress_xx"]), float(s0["stress_xy"])], [float(s0["stress_xy"]), float(s0["stress_yy"])]]
+Q = [[c, -s], [s, c]]
+QS = [[sum(Q[i][k] * S[k][j] for k in range(2)) for j in range(2)] for i in range(2)]
+turned = [[sum(QS[i][k] * Q[j][k] for k in range(2)) for j in range(2)] for i in range(2)]
+scale = max(abs(S[0][0]), abs(S[1][1]))
+rotation = max(abs(turned[i][j] - float(s1["stress_" + "xy"[min(i, j)] + "xy"[max(i, j)]])) / scale for i in range(2) for j in range(2))
+assert rotation < 1e-5, rotation
+# and the strain log V turns the same way (its invariants stay)
+e0 = [[float(s0["strain_xx"]), float(s0["strain_xy"])], [float(s0["strain_xy"]), float(s0["strain_yy"])]]
+QE = [[sum(Q[i][k] * e0[k][j] for k in range(2)) for j in range(2)] for i in range(2)]
+e_turned = [[sum(QE[i][k] * Q[j][k] for k in range(2)) for j in range(2)] for i in range(2)]
+assert max(abs(e_turned[i][j] - float(s1["strain_" + "xy"[min(i, j)] + "xy"[max(i, j)]])) for i in range(2) for j in range(2)) < 1e-12
+print(sys.argv[3], ": relative stress difference to fe2dem-rve", worst, "; the 15 degree turn off Q sigma Q^T by", rotation)
+PY
+done
+
+# Bad combinations, named: the relaxed tangent, a checkpoint of the other kinematics.
+sed 's/    set loading steps = 1000/    set loading steps = 1000\n    set tangent = relaxed/' one.prm > relaxed.prm
+"$fe2dem" relaxed.prm > relaxed.log 2>&1 && fail "the relaxed tangent was accepted with finite strain"
+grep -q "relaxed tangent has no finite-strain form" relaxed.log || fail "unclear message: $(tail -3 relaxed.log)"
+sed 's/  set kinematics = finite strain/  set kinematics = small strain/' one.prm > small.prm
+"$fe2dem" small.prm --restart "$(ls one/checkpoint-*.h5 | tail -1)" > small.log 2>&1 && fail "a finite-strain checkpoint was continued with small strain"
+grep -q "written with the material 'dem rve (linear), finite strain'" small.log || fail "unclear message: $(tail -3 small.log)"
+echo "FE2 with finite strain: all checks passed"
