@@ -80,6 +80,15 @@ namespace fe2dem::coupling
   }
 
   template <int dim, class Law>
+  void DemPoint<dim, Law>::set_kinematics(Kinematics kinematics)
+  {
+    finite_strain_ = kinematics == Kinematics::finite_strain;
+    if (finite_strain_ && rve_.parameters().exponential_map)
+      throw base::InputError("Material/DEM RVE/cell deformation = exp(strain) maps a small strain to the cell; with "
+                             "Finite element/kinematics = finite strain the cell follows F itself: use I + strain");
+  }
+
+  template <int dim, class Law>
   PointAnswer<dim> DemPoint<dim, Law>::to_first_piola(PointAnswer<dim> a, const Mat<dim> &F) const
   {
     a.stress = first_piola_from_cauchy<dim>(to_matrix<dim>(a.stress), F);

@@ -3,7 +3,7 @@
 # every side, F a shear-compression and then a rigid rotation of it by 30 degrees, reproduce fe2dem-rve's
 # `deformation path` program on the same F, at 1 and 2 ranks; the rotation turns the FE2 stress with
 # it (sigma = Q sigma0 Q^T); finite strain refuses the relaxed tangent and a checkpoint of the other
-# kinematics, by name.
+# kinematics and the exponential map of small strains, by name.
 # usage: fe2dem_finite_strain.sh FE2DEM FE2DEM_RVE MPIEXEC   (KEEP_WORK=DIR: work in DIR and keep it)
 set -u
 here=$(cd "$(dirname "$0")" && pwd)
@@ -107,10 +107,72 @@ print(sys.argv[3], ": relative stress difference to fe2dem-rve", worst, "; the 1
 PY
 done
 
+# 3D: one hexahedron (8 Gauss points, 9 probes each) on 2 ranks against fe2dem-rve: F1 = I + E, then
+# F1 turned by 20 degrees about (1, 2, 2)/3.
+python3 - > fe2_3d.txt <<'PY'
+import math
+E = [[-0.003, 0.001, 0.0], [0.0, 0.001, 0.0004], [0.0002, 0.0, 0.001]]
+F1 = [[float(i == j) + E[i][j] for j in range(3)] for i in range(3)]
+n = [1 / 3, 2 / 3, 2 / 3]
+K = [[0.0, -n[2], n[1]], [n[2], 0.0, -n[0]], [-n[1], n[0], 0.0]]
+mul = lambda A, B: [[sum(A[i][k] * B[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
+KF, KKF = mul(K, F1), mul(K, mul(K, F1))
+with open("path3.csv", "w") as out:
+    out.write("# F row by row\n")
+    for t in (0.5, 1.0):
+        a = (t - 0.5) * math.pi * 2 / 9
+        S, C = math.sin(a), 1 - math.cos(a)
+        F = [[F1[i][j] + S * KF[i][j] + C * KKF[i][j] for j in range(3)] for i in range(3)]
+        out.write(", ".join(repr(F[i][j]) for i in range(3) for j in range(3)) + "\n")
+X = "xyz"
+S, C = "sin((t-0.5)*pi*2/9)", "(1 - cos((t-0.5)*pi*2/9))"
+rows = []
+for i in range(3):
+    first = " + ".join("%r*%s" % (2 * E[i][j], "t*" + X[j]) for j in range(3))
+    second = " + ".join("(%r + %s*%r + %s*%r)*%s" % (F1[i][j] - (i == j), S, KF[i][j], C, KKF[i][j], X[j]) for j in range(3))
+    rows.append("(t<=0.5 ? %s : %s)" % (first, second))
+print("; ".join(rows))
+PY
+sed -e 's/  set dimension = 2/  set dimension = 3/' -e 's/  set number of particles = 100/  set number of particles = 60/' \
+    -e 's/  set time step = 4.5e-6/  set time step = 3e-6/' -e "s|path.csv|path3.csv|" -e "s|$work/rve|$work/rve3|" rve.prm > rve3.prm
+"$rve" rve3.prm > rve3.log 2>&1 || fail "fe2dem-rve 3D: $(tail -3 rve3.log)"
+finite3=""
+for b in 0 1 2 3 4 5; do
+  finite3="$finite3
+  subsection Boundary $((b + 1))
+    set boundary id = $b
+    set type = displacement
+    set function = $(cat fe2_3d.txt)
+  end"
+done
+write_fe2 three "1, 1, 1" "$finite3"; kinematics three.prm
+sed -i -e 's/^set dimension = 2/set dimension = 3/' -e 's/  set upper corner = 0.05, 0.1/  set upper corner = 0.05, 0.05, 0.1/' \
+       -e 's/    set number of particles = 100/    set number of particles = 60/' -e 's/      set time step = 4.5e-6/      set time step = 3e-6/' \
+       -e 's/  set initial step = 0.25/  set initial step = 0.5/' -e 's/  set maximum step = 0.25/  set maximum step = 0.5/' three.prm
+"$mpiexec" -np 2 "$fe2dem" three.prm > three.log 2>&1 || fail "fe2dem 3D: $(tail -5 three.log)"
+python3 - "$work/rve3/rve.csv" "$work/three/history.csv" <<'PY' || fail "3D finite-strain FE2 and fe2dem-rve differ"
+import csv, sys
+rve = [r for r in csv.DictReader(l for l in open(sys.argv[1]) if not l.startswith("#"))]
+fe2 = list(csv.DictReader(open(sys.argv[2])))
+assert len(rve) == 3 and len(fe2) == 3, (len(rve), len(fe2))
+worst = strain = 0.0
+for a, b in zip(rve[1:], fe2[1:]):
+    scale = max(abs(float(a["sigma_" + c + c])) for c in "xyz")
+    for c in ("xx", "yy", "zz", "xy", "xz", "yz"):
+        worst = max(worst, abs(float(a["sigma_" + c]) - float(b["stress_" + c])) / scale)
+        strain = max(strain, abs(float(a["eps_" + c]) - float(b["strain_" + c])))
+assert worst < 1e-9, worst
+assert strain < 1e-12, strain
+print("3D one element on 2 ranks: relative stress difference to fe2dem-rve", worst)
+PY
+
 # Bad combinations, named: the relaxed tangent, a checkpoint of the other kinematics.
 sed 's/    set loading steps = 1000/    set loading steps = 1000\n    set tangent = relaxed/' one.prm > relaxed.prm
 "$fe2dem" relaxed.prm > relaxed.log 2>&1 && fail "the relaxed tangent was accepted with finite strain"
 grep -q "relaxed tangent has no finite-strain form" relaxed.log || fail "unclear message: $(tail -3 relaxed.log)"
+sed 's/    set loading steps = 1000/    set loading steps = 1000\n    set cell deformation = exp(strain)/' one.prm > exp.prm
+"$fe2dem" exp.prm > exp.log 2>&1 && fail "the exponential map was accepted with finite strain"
+grep -q "cell deformation = exp(strain) maps a small strain" exp.log || fail "unclear message: $(tail -3 exp.log)"
 sed 's/  set kinematics = finite strain/  set kinematics = small strain/' one.prm > small.prm
 "$fe2dem" small.prm --restart "$(ls one/checkpoint-*.h5 | tail -1)" > small.log 2>&1 && fail "a finite-strain checkpoint was continued with small strain"
 grep -q "written with the material 'dem rve (linear), finite strain'" small.log || fail "unclear message: $(tail -3 small.log)"

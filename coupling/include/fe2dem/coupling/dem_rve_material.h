@@ -49,7 +49,8 @@ namespace fe2dem::coupling
 
     /// Finite strain: apply and probe take H = F - I (the cell driven to F H0 along a constant velocity
     /// gradient, micro::Rve::apply_deformation) and answer P = J sigma F^-T.
-    void             set_kinematics(Kinematics kinematics) { finite_strain_ = kinematics == Kinematics::finite_strain; }
+    /// Throws base::InputError for `cell deformation = exp(strain)`, a small-strain map.
+    void             set_kinematics(Kinematics kinematics);
     PointAnswer<dim> apply(const Tensor2<dim> &strain);
     PointAnswer<dim> probe(const Tensor2<dim> &strain) const;
     PointAnswer<dim> committed_answer() const;
