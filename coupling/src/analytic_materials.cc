@@ -105,7 +105,7 @@ namespace fe2dem::coupling
 
   template <int dim>
   NeoHookeanMaterial<dim>::NeoHookeanMaterial(double E, double nu)
-    : small_strain_stiffness_(tensor_from_voigt<dim>(isotropic_voigt_stiffness<dim>(E, nu))) // checks E, nu
+    : linearised_(isotropic_voigt_stiffness<dim>(E, nu)) // checks E, nu
   {
     lambda_ = E * nu / ((1 + nu) * (1 - 2 * nu));
     mu_     = E / (2 * (1 + nu));
@@ -135,25 +135,14 @@ namespace fe2dem::coupling
   void NeoHookeanMaterial<dim>::evaluate(const std::vector<MaterialRequest<dim>> &requests, bool need_tangent,
                                          std::vector<MaterialResponse<dim>> &responses)
   {
+    if (this->kinematics() == Kinematics::small_strain)
+      return linearised_.evaluate(requests, need_tangent, responses);
     responses.resize(requests.size());
     for (std::size_t p = 0; p < requests.size(); ++p)
       {
         auto &r   = responses[p];
         r.status  = MaterialStatus::converged;
         r.message.clear();
-        if (this->kinematics() == Kinematics::small_strain)
-          {
-            for (int ij = 0; ij < dim * dim; ++ij)
-              {
-                double s = 0;
-                for (int kl = 0; kl < dim * dim; ++kl)
-                  s += small_strain_stiffness_[ij * dim * dim + kl] * requests[p].strain[kl];
-                r.stress[ij] = s;
-              }
-            if (need_tangent)
-              r.tangent = small_strain_stiffness_;
-            continue;
-          }
         const Matrix<dim> F = Matrix<dim>::Identity() + to_matrix<dim>(requests[p].strain);
         if (!(F.determinant() > 0))
           {

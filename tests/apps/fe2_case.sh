@@ -17,6 +17,34 @@ law='      subsection Linear
 integration='      set time step = 4.5e-6
       set thickness = 2e-3'
 
+write_rve() { # file "program lines": fe2dem-rve on the RVE of the FE2 case, output in $work/rve
+  cat > "$1" <<PRM
+subsection Packing
+  set dimension = 2
+  set number of particles = 100
+  set seed = 1
+end
+subsection Contact law
+  set law = linear
+$law
+end
+subsection Integration
+$integration
+end
+subsection Preparation
+  set target pressure = 1e5
+end
+subsection Loading
+$2
+  set steps per increment = 1000
+  set local damping = 0.1
+end
+subsection Output
+  set folder = $work/rve
+end
+PRM
+}
+
 write_fe2() { # name subdivisions boundary-block [extra DEM RVE lines] [extra Output lines]; folder $work/name
   cat > "$1.prm" <<PRM
 set dimension = 2

@@ -18,32 +18,8 @@ printf 'exx, exy, eyx, eyy\n' > path.csv
 for t in 0.25 0.5 0.75 1; do
   python3 -c "t=$t; print(-0.004*t, 0.001*t, 0.001*t, 0.002*t, sep=', ')" >> path.csv
 done
-cat > rve.prm <<PRM
-subsection Packing
-  set dimension = 2
-  set number of particles = 100
-  set seed = 1
-end
-subsection Contact law
-  set law = linear
-$law
-end
-subsection Integration
-$integration
-end
-subsection Preparation
-  set target pressure = 1e5
-end
-subsection Loading
-  set program = strain path
-  set strain path file = $work/path.csv
-  set steps per increment = 1000
-  set local damping = 0.1
-end
-subsection Output
-  set folder = $work/rve
-end
-PRM
+write_rve rve.prm "  set program = strain path
+  set strain path file = $work/path.csv"
 "$rve" rve.prm > rve.log 2>&1 || fail "fe2dem-rve: $(tail -3 rve.log)"
 
 write_fe2 one "1, 1" "$homogeneous"

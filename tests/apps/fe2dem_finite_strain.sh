@@ -27,32 +27,8 @@ for t in (0.25, 0.5, 0.75, 1.0):
         F = [0.996 * c, 0.002 * c - 1.002 * s, 0.996 * s, 0.002 * s + 1.002 * c]
     print(*(repr(v) for v in F), sep=", ")
 PY
-cat > rve.prm <<PRM
-subsection Packing
-  set dimension = 2
-  set number of particles = 100
-  set seed = 1
-end
-subsection Contact law
-  set law = linear
-$law
-end
-subsection Integration
-$integration
-end
-subsection Preparation
-  set target pressure = 1e5
-end
-subsection Loading
-  set program = deformation path
-  set deformation path file = $work/path.csv
-  set steps per increment = 1000
-  set local damping = 0.1
-end
-subsection Output
-  set folder = $work/rve
-end
-PRM
+write_rve rve.prm "  set program = deformation path
+  set deformation path file = $work/path.csv"
 "$rve" rve.prm > rve.log 2>&1 || fail "fe2dem-rve: $(tail -3 rve.log)"
 
 finite=""

@@ -73,8 +73,8 @@ namespace fe2dem::coupling
     void accept_kinematics(Kinematics) override {} // both
 
   private:
-    double       lambda_, mu_;
-    Tensor4<dim> small_strain_stiffness_;
+    double                     lambda_, mu_;
+    LinearElasticMaterial<dim> linearised_; ///< the small-strain form
   };
 
   struct VonMisesParameters

@@ -17,16 +17,6 @@ namespace fe2dem::coupling
     return Matrix<dim>::Identity() + to_matrix<dim>(H);
   }
 
-  template <int dim>
-  Tensor2<dim> to_tensor2(const Matrix<dim> &m)
-  {
-    Tensor2<dim> t;
-    for (int i = 0; i < dim; ++i)
-      for (int j = 0; j < dim; ++j)
-        t[index2<dim>(i, j)] = m(i, j);
-    return t;
-  }
-
   /// P = J sigma F^-T (Holzapfel 2000, eq. 3.8).
   template <int dim>
   Tensor2<dim> first_piola_from_cauchy(const Matrix<dim> &sigma, const Matrix<dim> &F)

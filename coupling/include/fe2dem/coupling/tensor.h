@@ -59,9 +59,9 @@ namespace fe2dem::coupling
     return m;
   }
 
-  /// The in-plane (first dim x dim) block of a 3 x 3 tensor and of a 3D tangent.
-  template <int dim>
-  Tensor2<dim> in_plane(const Eigen::Matrix3d &m)
+  /// The in-plane (first dim x dim) block of a 3 x 3 (or any n x n) tensor and of a 3D tangent.
+  template <int dim, int n>
+  Tensor2<dim> in_plane(const Eigen::Matrix<double, n, n> &m)
   {
     Tensor2<dim> t;
     for (int i = 0; i < dim; ++i)
@@ -69,6 +69,13 @@ namespace fe2dem::coupling
         t[index2<dim>(i, j)] = m(i, j);
     return t;
   }
+  /// A dim x dim matrix as a Tensor2.
+  template <int dim>
+  Tensor2<dim> to_tensor2(const Matrix<dim> &m)
+  {
+    return in_plane<dim>(m);
+  }
+
   template <int dim>
   Tensor4<dim> in_plane(const Tensor4<3> &c)
   {
