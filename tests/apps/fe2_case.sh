@@ -1,6 +1,7 @@
 # The small FE2 case the FE2 tests share (sourced): a 50 x 100 mm box of Q1 elements with a periodic
 # RVE of 100 disks (linear contacts, mu = 0.5) at every Gauss point, 4 steps of 0.25, Newton to 1e-6;
-# `homogeneous` is the boundary block u = t E x on every side, E = (-0.004, 0.001; 0.001, 0.002).
+# `homogeneous` is the boundary block u = t E x on every side, E = (-0.004, 0.001; 0.001, 0.002)
+# (all_sides makes such blocks).
 # Needs $work.
 dem_common='    set number of particles = 100
     set minimum radius = 0.9e-3
@@ -87,12 +88,11 @@ ${5:-}
 end
 PRM
 }
-homogeneous=""
-for b in 0 1 2 3; do
-  homogeneous="$homogeneous
-  subsection Boundary $((b + 1))
-    set boundary id = $b
-    set type = displacement
-    set function = t*(-0.004*x + 0.001*y); t*(0.001*x + 0.002*y)
-  end"
-done
+all_sides() { # "function" [number of sides, default 4]: the displacement on boundary ids 0 .. n - 1
+  local b
+  for ((b = 0; b < ${2:-4}; ++b)); do
+    printf '\n  subsection Boundary %d\n    set boundary id = %d\n    set type = displacement\n    set function = %s\n  end' \
+      $((b + 1)) $b "$1"
+  done
+}
+homogeneous=$(all_sides "t*(-0.004*x + 0.001*y); t*(0.001*x + 0.002*y)")

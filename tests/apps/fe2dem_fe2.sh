@@ -147,15 +147,7 @@ done
 sed -e 's/  set dimension = 2/  set dimension = 3/' -e 's/  set number of particles = 100/  set number of particles = 60/' \
     -e 's/  set time step = 4.5e-6/  set time step = 3e-6/' -e "s|path.csv|path3.csv|" -e "s|$work/rve|$work/rve3|" rve.prm > rve3.prm
 "$rve" rve3.prm > rve3.log 2>&1 || fail "fe2dem-rve 3D: $(tail -3 rve3.log)"
-homogeneous3=""
-for b in 0 1 2 3 4 5; do
-  homogeneous3="$homogeneous3
-  subsection Boundary $((b + 1))
-    set boundary id = $b
-    set type = displacement
-    set function = t*(-0.003*x + 0.0005*y); t*(0.0005*x + 0.001*y + 0.0002*z); t*(0.0002*y + 0.001*z)
-  end"
-done
+homogeneous3=$(all_sides "t*(-0.003*x + 0.0005*y); t*(0.0005*x + 0.001*y + 0.0002*z); t*(0.0002*y + 0.001*z)" 6)
 write_fe2 three "1, 1, 1" "$homogeneous3" "" "  set fields = true"
 sed -i -e 's/^set dimension = 2/set dimension = 3/' -e 's/  set upper corner = 0.05, 0.1/  set upper corner = 0.05, 0.05, 0.1/' \
        -e 's/    set number of particles = 100/    set number of particles = 60/' -e 's/      set time step = 4.5e-6/      set time step = 3e-6/' \

@@ -31,15 +31,7 @@ write_rve rve.prm "  set program = deformation path
   set deformation path file = $work/path.csv"
 "$rve" rve.prm > rve.log 2>&1 || fail "fe2dem-rve: $(tail -3 rve.log)"
 
-finite=""
-for b in 0 1 2 3; do
-  finite="$finite
-  subsection Boundary $((b + 1))
-    set boundary id = $b
-    set type = displacement
-    set function = (t<=0.5 ? -0.008*t*x + 0.004*t*y : (0.996*cos((t-0.5)*pi/3) - 1)*x + (0.002*cos((t-0.5)*pi/3) - 1.002*sin((t-0.5)*pi/3))*y); (t<=0.5 ? 0.004*t*y : 0.996*sin((t-0.5)*pi/3)*x + (0.002*sin((t-0.5)*pi/3) + 1.002*cos((t-0.5)*pi/3) - 1)*y)
-  end"
-done
+finite=$(all_sides "(t<=0.5 ? -0.008*t*x + 0.004*t*y : (0.996*cos((t-0.5)*pi/3) - 1)*x + (0.002*cos((t-0.5)*pi/3) - 1.002*sin((t-0.5)*pi/3))*y); (t<=0.5 ? 0.004*t*y : 0.996*sin((t-0.5)*pi/3)*x + (0.002*sin((t-0.5)*pi/3) + 1.002*cos((t-0.5)*pi/3) - 1)*y)")
 kinematics() { sed -i 's/^subsection Geometry/subsection Finite element\n  set kinematics = finite strain\nend\nsubsection Geometry/' "$1"; }
 write_fe2 one "1, 1" "$finite" "" "  set checkpoint every = 1"; kinematics one.prm
 write_fe2 four "2, 2" "$finite"; kinematics four.prm
@@ -112,15 +104,7 @@ PY
 sed -e 's/  set dimension = 2/  set dimension = 3/' -e 's/  set number of particles = 100/  set number of particles = 60/' \
     -e 's/  set time step = 4.5e-6/  set time step = 3e-6/' -e "s|path.csv|path3.csv|" -e "s|$work/rve|$work/rve3|" rve.prm > rve3.prm
 "$rve" rve3.prm > rve3.log 2>&1 || fail "fe2dem-rve 3D: $(tail -3 rve3.log)"
-finite3=""
-for b in 0 1 2 3 4 5; do
-  finite3="$finite3
-  subsection Boundary $((b + 1))
-    set boundary id = $b
-    set type = displacement
-    set function = $(cat fe2_3d.txt)
-  end"
-done
+finite3=$(all_sides "$(cat fe2_3d.txt)" 6)
 write_fe2 three "1, 1, 1" "$finite3"; kinematics three.prm
 sed -i -e 's/^set dimension = 2/set dimension = 3/' -e 's/  set upper corner = 0.05, 0.1/  set upper corner = 0.05, 0.05, 0.1/' \
        -e 's/    set number of particles = 100/    set number of particles = 60/' -e 's/      set time step = 4.5e-6/      set time step = 3e-6/' \
