@@ -124,12 +124,14 @@ namespace fe2dem::coupling
   template <int dim, class Law>
   std::optional<Tensor4<dim>> DemPoint<dim, Law>::relaxed_tangent() const
   {
-    if (finite_strain_)
-      return std::nullopt; // no geometric terms yet: refused with finite strain (PointPool::set_kinematics)
     micro::DemSystem<dim, Law> state = rve_.trial(); // the force pass it may need runs on the copy
     const auto                 network = micro::network_tangent(state);
     if (!network.ok)
       return std::nullopt;
+    if (finite_strain_) // dE of the network is l = dF F^-1
+      return piola_tangent_from_velocity_gradient<dim>(Tensor4<dim>(network.relaxed),
+                                                       to_matrix<dim>(symmetric_part<dim>(state.diagnostics().stress)),
+                                                       state.cell().deformation());
     // the cell is driven to F = I + eps (exp(eps): the same to first order, F = I taken)
     const micro::Mat<dim> F =
       rve_.parameters().exponential_map ? micro::Mat<dim>::Identity() : state.cell().deformation();

@@ -2,8 +2,8 @@
 # FE2 with finite strain (issue 27, part 3): a one-element and a 2 x 2 mesh held at u = (F(t) - I) X on
 # every side, F a shear-compression and then a rigid rotation of it by 30 degrees, reproduce fe2dem-rve's
 # `deformation path` program on the same F, at 1 and 2 ranks; the rotation turns the FE2 stress with
-# it (sigma = Q sigma0 Q^T); finite strain refuses the relaxed tangent and a checkpoint of the other
-# kinematics and the exponential map of small strains, by name.
+# it (sigma = Q sigma0 Q^T); the relaxed tangent (with its geometric terms) needs no probe; finite strain
+# refuses a checkpoint of the other kinematics and the exponential map of small strains, by name.
 # usage: fe2dem_finite_strain.sh FE2DEM FE2DEM_RVE MPIEXEC   (KEEP_WORK=DIR: work in DIR and keep it)
 set -u
 here=$(cd "$(dirname "$0")" && pwd)
@@ -126,10 +126,24 @@ assert strain < 1e-12, strain
 print("3D one element on 2 ranks: relative stress difference to fe2dem-rve", worst)
 PY
 
+# The relaxed network tangent with its geometric terms: no probes, the same answers.
+sed -e 's/    set loading steps = 1000/    set loading steps = 1000\n    set tangent = relaxed/' -e "s|$work/four|$work/relaxed|" four.prm > relaxed.prm
+"$mpiexec" -np 2 "$fe2dem" relaxed.prm > relaxed.log 2>&1 || fail "fe2dem, finite strain, relaxed tangent: $(tail -5 relaxed.log)"
+python3 - "$work/rve/rve.csv" "$work/relaxed/history.csv" <<'PY' || fail "the relaxed tangent with finite strain"
+import csv, sys
+rve = [r for r in csv.DictReader(l for l in open(sys.argv[1]) if not l.startswith("#"))]
+fe2 = list(csv.DictReader(open(sys.argv[2])))
+assert len(fe2) == 5, len(fe2)
+worst = 0.0
+for a, b in zip(rve[1:], fe2[1:]):
+    scale = max(abs(float(a["sigma_xx"])), abs(float(a["sigma_yy"])))
+    worst = max(worst, max(abs(float(a["sigma_" + c]) - float(b["stress_" + c])) / scale for c in ("xx", "xy", "yy")))
+    assert float(b["tangent_probes"]) == 0 and float(b["relaxed_tangents"]) > 0, (b["tangent_probes"], b["relaxed_tangents"])
+assert worst < 1e-9, worst
+print("relaxed tangent, 2 x 2 on 2 ranks: no probes, relative stress difference to fe2dem-rve", worst)
+PY
+
 # Bad combinations, named: the relaxed tangent, a checkpoint of the other kinematics.
-sed 's/    set loading steps = 1000/    set loading steps = 1000\n    set tangent = relaxed/' one.prm > relaxed.prm
-"$fe2dem" relaxed.prm > relaxed.log 2>&1 && fail "the relaxed tangent was accepted with finite strain"
-grep -q "relaxed tangent has no finite-strain form" relaxed.log || fail "unclear message: $(tail -3 relaxed.log)"
 sed 's/    set loading steps = 1000/    set loading steps = 1000\n    set cell deformation = exp(strain)/' one.prm > exp.prm
 "$fe2dem" exp.prm > exp.log 2>&1 && fail "the exponential map was accepted with finite strain"
 grep -q "cell deformation = exp(strain) maps a small strain" exp.log || fail "unclear message: $(tail -3 exp.log)"

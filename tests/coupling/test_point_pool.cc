@@ -8,6 +8,8 @@
 #include <fe2dem/coupling/point_pool.h>
 
 #include <gtest/gtest.h>
+
+#include <cstdio>
 #include <mpi.h>
 
 #include <algorithm>
@@ -472,7 +474,8 @@ namespace
 {
   /// The tangent a DemPoint pool gives for a small elastic trial, and the pool's statistics by name.
   std::pair<Tensor4<2>, std::map<std::string, double>>
-  dem_pool_tangent(const fe2dem::micro::DemSystem<2, fe2dem::micro::LinearSpringDashpot> &packing, PoolParameters p)
+  dem_pool_tangent(const fe2dem::micro::DemSystem<2, fe2dem::micro::LinearSpringDashpot> &packing, PoolParameters p,
+                   Kinematics kinematics = Kinematics::small_strain, Tensor2<2> trial = {-1e-6, 0, 0, 0})
   {
     using Law = fe2dem::micro::LinearSpringDashpot;
     fe2dem::micro::RveParameters rp;
@@ -482,8 +485,9 @@ namespace
     PointPool<2, DemPoint<2, Law>> pool(MPI_COMM_WORLD, [&](const MaterialPointId &) { return DemPoint<2, Law>(rve); }, p,
                                         "dem rve (pool)");
     const auto ids = local_ids(1);
+    pool.set_kinematics(kinematics);
     pool.setup(ids);
-    std::vector<MaterialRequest<2>> requests{{ids[0], Tensor2<2>{-1e-6, 0, 0, 0}}};
+    std::vector<MaterialRequest<2>> requests{{ids[0], trial}};
     std::vector<MaterialResponse<2>> r;
     pool.evaluate(requests, true, r);
     EXPECT_EQ(r[0].status, MaterialStatus::converged) << r[0].message;
@@ -520,6 +524,34 @@ TEST(PointPool, RelaxedStrategyAnswersTheNetworkTangentOfTheTrialWithoutProbes)
   const auto [C_rolling, rolling_statistics] = dem_pool_tangent(rolling, relaxed);
   EXPECT_EQ(rolling_statistics.at("relaxed_tangent_fallbacks"), n_ranks());
   EXPECT_GT(rolling_statistics.at("tangent_probes"), 0.0);
+}
+
+TEST(PointPool, RelaxedStrategyWithFiniteStrainGivesTheProbedFirstPiolaTangent)
+{
+  // The same with finite strain: the trial H (a stretch, a shear and a spin of 1e-6) answers P, and the
+  // relaxed tangent with its geometric terms (coupling/finite_strain.h) equals central differences of
+  // P over the 4 components of F, rotations included.
+  const auto packing = fe2dem::micro::testing::dense_packing<2>(60, 1e5, 10.0, 7);
+  PoolParameters relaxed, probed;
+  relaxed.strategy = TangentStrategy::relaxed;
+  probed.scheme = FiniteDifference::central, probed.probe_size = 1e-6;
+  const Tensor2<2> H{-1e-6, 3e-7, -5e-7, 2e-7};
+  const auto [A, relaxed_statistics] = dem_pool_tangent(packing, relaxed, Kinematics::finite_strain, H);
+  const auto [A_fd, probed_statistics] = dem_pool_tangent(packing, probed, Kinematics::finite_strain, H);
+  double largest = 0, worst = 0, spin = 0;
+  for (std::size_t k = 0; k < A.size(); ++k)
+    largest = std::max(largest, std::abs(A_fd[k])), worst = std::max(worst, std::abs(A[k] - A_fd[k]));
+  EXPECT_LT(worst, 1e-6 * largest);
+  EXPECT_EQ(relaxed_statistics.at("tangent_probes"), 0.0);
+  EXPECT_EQ(relaxed_statistics.at("relaxed_tangents"), n_ranks());
+  EXPECT_EQ(probed_statistics.at("tangent_probes"), 8 * n_ranks()); // 2 x 4 components of F
+  // the spin column A : (e_x e_y^T - e_y e_x^T) is W sigma, of the order of the stress, not zero
+  for (int i = 0; i < 2; ++i)
+    for (int j = 0; j < 2; ++j)
+      spin = std::max(spin, std::abs(A[index4<2>(i, j, 0, 1)] - A[index4<2>(i, j, 1, 0)]));
+  EXPECT_GT(spin, 1e-3 * largest);
+  std::printf("finite strain: relaxed against central differences %.3g of the largest entry, spin column %.3g\n",
+              worst / largest, spin / largest);
 }
 
 int main(int argc, char **argv)

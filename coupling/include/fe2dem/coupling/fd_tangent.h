@@ -197,13 +197,7 @@ namespace fe2dem::coupling
     for (const auto &[k, l] : strain_directions<dim>())
       {
         const Matrix<dim> d  = to_matrix<dim>(strain_direction<dim>(k, l, 1.0));
-        const Matrix<dim> dF = d * F;
-        Matrix<dim>       dP = Matrix<dim>::Zero();
-        for (int i = 0; i < dim; ++i)
-          for (int j = 0; j < dim; ++j)
-            for (int a = 0; a < dim; ++a)
-              for (int b = 0; b < dim; ++b)
-                dP(i, j) += A[index4<dim>(i, j, a, b)] * dF(a, b);
+        const Matrix<dim> dP  = contract<dim>(A, d * F);
         const Matrix<dim> c_d = dP * F.transpose() / J - d.trace() * sigma + sigma * d;
         set_tangent_column<dim>(c, k, l, to_tensor2<dim>(c_d), Tensor2<dim>{}, 1.0); // symmetrised
       }

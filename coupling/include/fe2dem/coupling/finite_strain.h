@@ -32,13 +32,24 @@ namespace fe2dem::coupling
     return symmetric_part<dim>(s);
   }
 
-  /// A_iJkL = d P_iJ / d F_kL of a material whose Cauchy stress moves with the Jaumann rate
-  /// sigma' = c : d + w sigma - sigma w (d, w: symmetric and skew parts of l = dF F^-1). From
-  /// P = J sigma F^-T: dP = J (tr(l) sigma + d sigma - sigma l^T) F^-T (dJ = J tr l, d F^-T = -l^T F^-T;
-  /// derived here; the Jaumann rate: Holzapfel 2000, Sec. 5.3). A cheap tangent for steering Newton (the affine tangent of a
-  /// DEM RVE, or where probes failed), exact for a material whose c is that of its Jaumann rate.
+  /// T : m, a tangent (index ((i dim + j) dim + k) dim + l) applied to a dim x dim matrix.
   template <int dim>
-  Tensor4<dim> piola_tangent_from_spatial(const Tensor4<dim> &c, const Matrix<dim> &sigma, const Matrix<dim> &F)
+  Matrix<dim> contract(const Tensor4<dim> &T, const Matrix<dim> &m)
+  {
+    Matrix<dim> r = Matrix<dim>::Zero();
+    for (int i = 0; i < dim; ++i)
+      for (int j = 0; j < dim; ++j)
+        for (int a = 0; a < dim; ++a)
+          for (int b = 0; b < dim; ++b)
+            r(i, j) += T[index4<dim>(i, j, a, b)] * m(a, b);
+    return r;
+  }
+
+  /// A_iJkL = d P_iJ / d F_kL of a material whose Cauchy stress changes by dsigma_of(l) for a velocity
+  /// gradient increment l = dF F^-1. From P = J sigma F^-T: dP = J (tr(l) sigma + d sigma - sigma l^T)
+  /// F^-T (dJ = J tr l, d F^-T = -l^T F^-T; derived here).
+  template <int dim, class StressChange>
+  Tensor4<dim> piola_tangent(const StressChange &dsigma_of, const Matrix<dim> &sigma, const Matrix<dim> &F)
   {
     const Matrix<dim> F_inv = F.inverse();
     const double      J     = F.determinant();
@@ -49,19 +60,40 @@ namespace fe2dem::coupling
           // dF = e_k e_L^T: l = e_k (row L of F^-1)
           Matrix<dim> l = Matrix<dim>::Zero();
           l.row(k)      = F_inv.row(L);
-          const Matrix<dim> d = 0.5 * (l + l.transpose()), w = 0.5 * (l - l.transpose());
-          Matrix<dim>       c_d = Matrix<dim>::Zero();
-          for (int i = 0; i < dim; ++i)
-            for (int j = 0; j < dim; ++j)
-              for (int a = 0; a < dim; ++a)
-                for (int b = 0; b < dim; ++b)
-                  c_d(i, j) += c[index4<dim>(i, j, a, b)] * d(a, b);
-          const Matrix<dim> dsigma = c_d + w * sigma - sigma * w;
-          const Matrix<dim> dP     = J * (l.trace() * sigma + dsigma - sigma * l.transpose()) * F_inv.transpose();
+          const Matrix<dim> dP = J * (l.trace() * sigma + dsigma_of(l) - sigma * l.transpose()) * F_inv.transpose();
           for (int i = 0; i < dim; ++i)
             for (int J_ = 0; J_ < dim; ++J_)
               A[index4<dim>(i, J_, k, L)] = dP(i, J_);
         }
     return A;
+  }
+
+  /// ... whose Cauchy stress moves with the Jaumann rate sigma' = c : d + w sigma - sigma w (d, w: the
+  /// symmetric and skew parts of l; Holzapfel 2000, Sec. 5.3). A cheap tangent for steering Newton (the
+  /// affine tangent of a DEM RVE, or where probes failed), exact for a material whose c is that of its
+  /// Jaumann rate.
+  template <int dim>
+  Tensor4<dim> piola_tangent_from_spatial(const Tensor4<dim> &c, const Matrix<dim> &sigma, const Matrix<dim> &F)
+  {
+    return piola_tangent<dim>(
+      [&](const Matrix<dim> &l) {
+        const Matrix<dim> w = 0.5 * (l - l.transpose());
+        return Matrix<dim>(contract<dim>(c, 0.5 * (l + l.transpose())) + w * sigma - sigma * w);
+      },
+      sigma, F);
+  }
+
+  /// ... whose stress changes by D : l, D_abkl = d sigma_ab / d l_kl over every (not symmetrised) l: the
+  /// relaxed tangent of a contact network (micro/network_tangent.h, dE = l), its geometric terms
+  /// included; sigma's change is taken symmetric, as the answer's stress is.
+  template <int dim>
+  Tensor4<dim> piola_tangent_from_velocity_gradient(const Tensor4<dim> &D, const Matrix<dim> &sigma, const Matrix<dim> &F)
+  {
+    return piola_tangent<dim>(
+      [&](const Matrix<dim> &l) {
+        const Matrix<dim> ds = contract<dim>(D, l);
+        return Matrix<dim>(0.5 * (ds + ds.transpose()));
+      },
+      sigma, F);
   }
 } // namespace fe2dem::coupling

@@ -113,15 +113,8 @@ namespace fe2dem::coupling
   protected:
     void accept_kinematics(Kinematics kinematics) override
     {
-      if (kinematics == Kinematics::finite_strain)
-        {
-          if constexpr (!has_finite_strain<Point>::value)
-            MaterialEvaluator<dim>::accept_kinematics(kinematics); // refuses
-          const std::string what = "Finite element/kinematics = finite strain: ";
-          if (parameters_.strategy == TangentStrategy::relaxed)
-            throw base::InputError(what + "the relaxed tangent has no finite-strain form yet (its geometric terms); "
-                                          "use tangent = full newton, modified newton or affine");
-        }
+      if constexpr (!has_finite_strain<Point>::value)
+        MaterialEvaluator<dim>::accept_kinematics(kinematics); // refuses finite strain
     }
 
   public:
@@ -625,7 +618,9 @@ namespace fe2dem::coupling
               {
                 w.tangent = *relaxed, answered = true;
                 ++stats_.relaxed;
-                if (floor_tangent_eigenvalues<dim>(w.tangent, parameters_.tangent_floor))
+                if (this->kinematics() == Kinematics::finite_strain
+                      ? floor_piola_tangent_eigenvalues<dim>(w.tangent, a.stress, request.strain, parameters_.tangent_floor)
+                      : floor_tangent_eigenvalues<dim>(w.tangent, parameters_.tangent_floor))
                   ++stats_.raised;
               }
             else
