@@ -3,7 +3,8 @@
 # every side, F a shear-compression and then a rigid rotation of it by 30 degrees, reproduce fe2dem-rve's
 # `deformation path` program on the same F, at 1 and 2 ranks; the rotation turns the FE2 stress with
 # it (sigma = Q sigma0 Q^T); the relaxed tangent (with its geometric terms) needs no probe; finite strain
-# refuses a checkpoint of the other kinematics and the exponential map of small strains, by name.
+# restarts to the same history, and refuses a checkpoint of the other kinematics and the exponential map
+# of small strains, by name.
 # usage: fe2dem_finite_strain.sh FE2DEM FE2DEM_RVE MPIEXEC   (KEEP_WORK=DIR: work in DIR and keep it)
 set -u
 here=$(cd "$(dirname "$0")" && pwd)
@@ -141,6 +142,24 @@ for a, b in zip(rve[1:], fe2[1:]):
     assert float(b["tangent_probes"]) == 0 and float(b["relaxed_tangents"]) > 0, (b["tangent_probes"], b["relaxed_tangents"])
 assert worst < 1e-9, worst
 print("relaxed tangent, 2 x 2 on 2 ranks: no probes, relative stress difference to fe2dem-rve", worst)
+PY
+
+# A finite-strain run restarted from its step-3 checkpoint (the RVE states and their committed H) writes
+# the uninterrupted run's history, every column but the clock's.
+cp one/history.csv one-history.csv
+sed -e "s|$work/one|$work/again|" one.prm > again.prm
+mkdir -p again && cp one/checkpoint-00003.h5 again/
+"$fe2dem" again.prm --restart again/checkpoint-00003.h5 > again.log 2>&1 || fail "finite-strain restart: $(tail -5 again.log)"
+python3 - one-history.csv again/history.csv <<'PY' || fail "the finite-strain restart differs from the uninterrupted run"
+import csv, sys
+a, b = (list(csv.DictReader(open(f))) for f in sys.argv[1:3])
+assert len(a) == len(b) == 5, (len(a), len(b))
+clock = ("wall_time", "point_seconds", "rank_", "migrated")
+for x, y in zip(a, b):
+    for c in x:
+        if not c.startswith(clock):
+            assert x[c] == y[c], (x["step"], c, x[c], y[c])
+print("finite-strain restart from step 3: history identical")
 PY
 
 # Bad combinations, named: the relaxed tangent, a checkpoint of the other kinematics.
