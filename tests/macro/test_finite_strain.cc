@@ -15,6 +15,7 @@
 
 #include <cmath>
 #include <map>
+#include <tuple>
 #include <sstream>
 
 using namespace fe2dem;
@@ -250,6 +251,51 @@ TEST(FiniteStrain, APressureFollowsTheDeformedSurfaceAndATractionIsPerReferenceA
   const double width = 2 * std::exp(runs["pressure"].average_strain[0]);
   EXPECT_NEAR(runs["pressure"].reactions.at(2)[1], p * width, 1e-8 * p);
   EXPECT_NEAR(runs["traction"].reactions.at(2)[1], p * 2, 1e-8 * p);
+}
+
+TEST(FiniteStrain, AFollowerPressureIn3DGivesItsCauchyStressAndQuadraticNewton)
+{
+  // A 2 x 1 x 1 block compressed by p = 0.2 E on top (id 3): on rollers (x = 0, y = 0, z = 0 held
+  // normally) the state is homogeneous and sigma_yy = -p exactly; on a fixed base the top face tilts and
+  // distorts, and Newton stays quadratic only if the pressure's load stiffness is right.
+  const double p = 0.2 * young;
+  for (const bool rollers : {true, false})
+    {
+      std::ostringstream s;
+      s << "set dimension = 3\nsubsection Geometry\n set type = box\n set subdivisions = 2, 2, 2\n"
+        << " set upper corner = 2, 1, 1\n set distortion = 0.2\nend\n"
+        << "subsection Finite element\n set kinematics = finite strain\nend\n"
+        << "subsection Boundary conditions\n";
+      if (rollers)
+        for (const auto &[slot, id, component] : {std::tuple{1, 0, "x"}, {2, 2, "y"}, {3, 4, "z"}})
+          s << " subsection Boundary " << slot << "\n  set boundary id = " << id << "\n  set type = displacement\n"
+            << "  set components = " << component << "\n  set function = 0\n end\n";
+      else
+        s << " subsection Boundary 1\n  set boundary id = 2\n  set type = displacement\n  set function = 0\n end\n";
+      s << " subsection Boundary 4\n  set boundary id = 3\n  set type = pressure\n  set function = t*" << p << "\n end\n"
+        << "end\n"
+        << "subsection Time\n set end time = 1\n set initial step = 0.25\n set maximum step = 0.25\nend\n"
+        << "subsection Newton\n set residual tolerance = 1e-12\n set displacement tolerance = 1e-12\nend\n"
+        << "subsection Material\n set model = neo-hookean\n set Young's modulus = " << young
+        << "\n set Poisson's ratio = " << poisson << "\nend\n"
+        << "subsection Output\n set folder = " << folder() << "\n set fields = false\n set print newton iterations = false\nend\n";
+      auto prm = parse_case(s.str());
+      prm.linear_solver.relative_tolerance = 1e-14;
+      auto       material = prm.material.create<3>(MPI_COMM_WORLD);
+      const auto summary  = macro::run_quasistatic<3>(prm, *material, MPI_COMM_WORLD);
+      ASSERT_TRUE(summary.completed) << (rollers ? "rollers: " : "fixed base: ") << summary.message;
+      for (const auto &step : summary.steps)
+        {
+          EXPECT_GE(step.residuals.size(), 3u) << "step " << step.step;
+          EXPECT_GT(newton_order(step.residuals), 1.8) << (rollers ? "rollers" : "fixed base") << ", step " << step.step;
+        }
+      if (rollers)
+        {
+          EXPECT_NEAR(summary.min_stress[4], -p, 1e-9 * p);
+          EXPECT_NEAR(summary.max_stress[4], -p, 1e-9 * p);
+          EXPECT_NEAR(summary.max_stress[0], 0, 1e-9 * p);
+        }
+    }
 }
 
 TEST(FiniteStrain, TheSmallStrainSolutionIsRecoveredAsTheLoadGoesToZero)
