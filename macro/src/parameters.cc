@@ -139,7 +139,8 @@ namespace fe2dem::macro
                       "Gauss points per direction (0: degree + 1); every one is a material point");
     prm.declare_entry("volumetric strain", "pointwise", Patterns::Selection("pointwise|cell mean"),
                       "cell mean: every Gauss point of a cell takes the cell's mean volumetric strain (B-bar, mean "
-                      "dilatation), which keeps Q1 from locking under isochoric flow (plasticity, critical state)");
+                      "dilatation; with finite strain F-bar, F (J_mean / J)^(1/dim)), which keeps Q1 from locking under "
+                      "isochoric flow (plasticity, critical state)");
     prm.declare_entry("kinematics", "small strain", Patterns::Selection("small strain|finite strain"),
                       "finite strain: total Lagrangian; each material point gets F = I + Grad u and returns the first "
                       "Piola-Kirchhoff stress and dP/dF; tractions are per reference area, pressures follow the "
@@ -154,9 +155,6 @@ namespace fe2dem::macro
     quadrature_points = prm.get_integer("quadrature points");
     mean_dilatation   = prm.get("volumetric strain") == "cell mean";
     finite_strain     = prm.get("kinematics") == "finite strain";
-    if (finite_strain && mean_dilatation)
-      throw InputError("Finite element/volumetric strain = cell mean is a small-strain operator (B-bar); with "
-                       "kinematics = finite strain use pointwise");
     prm.leave_subsection();
   }
 

@@ -218,8 +218,22 @@ namespace fe2dem::macro
       /// mean` their volumetric part is the cell's mean one (B-bar: Hughes 1980, IJNME 15:1413; Hughes,
       /// The Finite Element Method, 2000, Sec. 4.5.2): B_i + (mean div N_i - div N_i(x_q)) / dim 1.
       void     strain_operators(const FEValues<dim> &fe_values, std::vector<std::vector<SymmetricTensor<2, dim>>> &B) const;
-      /// Finite strain: G[i][q] = Grad N_i(X_q), the reference gradients.
-      void     gradient_operators(const FEValues<dim> &fe_values, std::vector<std::vector<Tensor<2, dim>>> &G) const;
+      /// Finite strain, one cell: the reference gradients G[i][q] = Grad N_i(X_q) and the derivatives
+      /// G_bar[i][q] of the points' deformation gradient by the dof i (G, or those of F-bar with the
+      /// mean dilatation), and what the second derivatives of F-bar need.
+      struct FiniteStrainCell
+      {
+        bool                                     mean   = false;
+        double                                   J_mean = 1;
+        std::vector<Tensor<2, dim>>              F;
+        std::vector<double>                      alpha;
+        std::vector<std::vector<Tensor<2, dim>>> G, G_bar, M; ///< M = F^-1 G (mean dilatation)
+        std::vector<std::vector<double>>         a;
+        FullMatrix<double>                       Z;
+        /// P : d2 F_bar_q / du_i du_j (0 without the mean dilatation)
+        double second_derivative(unsigned int i, unsigned int j, unsigned int q, const coupling::Tensor2<dim> &P) const;
+      };
+      void     gradient_operators(const FEValues<dim> &fe_values, FiniteStrainCell &cell) const;
       /// What the material points of a cell get from `ghosted`: the strains (below), or H = Grad u.
       void     point_inputs(const FEValues<dim> &fe_values, std::vector<coupling::Tensor2<dim>> &inputs) const;
       /// The material points' strains of a cell from `ghosted`, with the same volumetric part as B.

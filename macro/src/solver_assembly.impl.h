@@ -49,39 +49,6 @@ namespace fe2dem::macro
         to_cell_mean_dilatation(fe_values, strains);
     }
 
-    template <int dim>
-    void QuasistaticSolver<dim>::gradient_operators(const FEValues<dim>                          &fe_values,
-                                                    std::vector<std::vector<Tensor<2, dim>>> &G) const
-    {
-      const FEValuesExtractors::Vector displacement(0);
-      G.resize(fe_values.dofs_per_cell);
-      for (unsigned int i = 0; i < fe_values.dofs_per_cell; ++i)
-        {
-          G[i].resize(fe_values.n_quadrature_points);
-          for (unsigned int q = 0; q < fe_values.n_quadrature_points; ++q)
-            G[i][q] = fe_values[displacement].gradient(i, q);
-        }
-    }
-
-    template <int dim>
-    void QuasistaticSolver<dim>::point_inputs(const FEValues<dim> &fe_values, std::vector<coupling::Tensor2<dim>> &inputs) const
-    {
-      const unsigned int n_q = fe_values.n_quadrature_points;
-      inputs.resize(n_q);
-      if (prm.discretization.finite_strain)
-        {
-          std::vector<Tensor<2, dim>> gradients(n_q);
-          fe_values[FEValuesExtractors::Vector(0)].get_function_gradients(ghosted, gradients);
-          for (unsigned int q = 0; q < n_q; ++q)
-            inputs[q] = to_tensor2<dim>(gradients[q]);
-          return;
-        }
-      std::vector<SymmetricTensor<2, dim>> strains(n_q);
-      point_strains(fe_values, strains);
-      for (unsigned int q = 0; q < n_q; ++q)
-        inputs[q] = to_tensor2<dim>(strains[q]);
-    }
-
     /// G : T, a shape-function gradient against a (full) material tensor.
     template <int dim>
     double contract(const Tensor<2, dim> &G, const coupling::Tensor2<dim> &T)
@@ -103,6 +70,122 @@ namespace fe2dem::macro
           for (unsigned int l = 0; l < dim; ++l)
             r[ij] += A[ij * dim * dim + k * dim + l] * G[k][l];
       return r;
+    }
+
+    /// F_q = I + Grad u at the cell's points, and with the mean dilatation alpha_q = (J_mean / J_q)^(1/dim)
+    /// (J_mean the cell's mean of J, Simo, Taylor & Pister 1985; de Souza Neto, Peric, Dutko & Owen 1996,
+    /// IJSS 33, F-bar), else alpha_q = 1: the material points get F_bar = alpha F, det F_bar = J_mean.
+    template <int dim>
+    double deformation_of_cell(const FEValues<dim> &fe_values, const LA &ghosted, bool mean_dilatation,
+                               std::vector<Tensor<2, dim>> &F, std::vector<double> &alpha)
+    {
+      const unsigned int n_q = fe_values.n_quadrature_points;
+      F.resize(n_q);
+      alpha.assign(n_q, 1.0);
+      fe_values[FEValuesExtractors::Vector(0)].get_function_gradients(ghosted, F);
+      double volume = 0, mean = 0;
+      for (unsigned int q = 0; q < n_q; ++q)
+        {
+          F[q] += Tensor<2, dim>(unit_symmetric_tensor<dim>());
+          volume += fe_values.JxW(q);
+          mean += determinant(F[q]) * fe_values.JxW(q);
+        }
+      mean /= volume;
+      if (mean_dilatation)
+        for (unsigned int q = 0; q < n_q; ++q)
+          alpha[q] = std::pow(mean / determinant(F[q]), 1.0 / dim);
+      return mean;
+    }
+
+    template <int dim>
+    void QuasistaticSolver<dim>::gradient_operators(const FEValues<dim> &fe_values, FiniteStrainCell &cell) const
+    {
+      const FEValuesExtractors::Vector displacement(0);
+      const unsigned int n = fe_values.dofs_per_cell, n_q = fe_values.n_quadrature_points;
+      cell.mean = prm.discretization.mean_dilatation;
+      cell.J_mean = deformation_of_cell(fe_values, ghosted, cell.mean, cell.F, cell.alpha);
+      cell.G.resize(n);
+      for (unsigned int i = 0; i < n; ++i)
+        {
+          cell.G[i].resize(n_q);
+          for (unsigned int q = 0; q < n_q; ++q)
+            cell.G[i][q] = fe_values[displacement].gradient(i, q);
+        }
+      cell.G_bar = cell.G;
+      if (!cell.mean)
+        return;
+      // d F_bar / du_i = alpha (G_i + a_i F), a_i = (dJ_mean_i / J_mean - t_i) / dim, t_i = tr(F^-1 G_i),
+      // dJ_i = J t_i (derived from the F-bar map above)
+      double volume = 0;
+      for (unsigned int q = 0; q < n_q; ++q)
+        volume += fe_values.JxW(q);
+      cell.a.assign(n, std::vector<double>(n_q));
+      cell.M.assign(n, std::vector<Tensor<2, dim>>(n_q));
+      std::vector<std::vector<double>> t(n, std::vector<double>(n_q));
+      std::vector<double>              dJ_mean(n, 0.0);
+      std::vector<double>              J(n_q);
+      for (unsigned int q = 0; q < n_q; ++q)
+        {
+          J[q]                       = determinant(cell.F[q]);
+          const Tensor<2, dim> F_inv = invert(cell.F[q]);
+          for (unsigned int i = 0; i < n; ++i)
+            {
+              cell.M[i][q] = F_inv * cell.G[i][q];
+              t[i][q]      = trace(cell.M[i][q]);
+              dJ_mean[i] += J[q] * t[i][q] * fe_values.JxW(q) / volume;
+            }
+        }
+      for (unsigned int i = 0; i < n; ++i)
+        for (unsigned int q = 0; q < n_q; ++q)
+          {
+            cell.a[i][q]     = (dJ_mean[i] / cell.J_mean - t[i][q]) / dim;
+            cell.G_bar[i][q] = cell.alpha[q] * (cell.G[i][q] + cell.a[i][q] * cell.F[q]);
+          }
+      // the cell part of d a_i / du_j: (d2 J_mean_ij / J_mean - dJ_mean_i dJ_mean_j / J_mean^2) / dim,
+      // d2 J_ij = J (t_i t_j - tr(M_j M_i)) at each point
+      cell.Z.reinit(n, n);
+      for (unsigned int i = 0; i < n; ++i)
+        for (unsigned int j = 0; j < n; ++j)
+          {
+            double d2 = 0;
+            for (unsigned int q = 0; q < n_q; ++q)
+              d2 += J[q] * (t[i][q] * t[j][q] - scalar_product(cell.M[j][q], transpose(cell.M[i][q]))) * fe_values.JxW(q);
+            d2 /= volume;
+            cell.Z(i, j) = (d2 / cell.J_mean - dJ_mean[i] * dJ_mean[j] / (cell.J_mean * cell.J_mean)) / dim;
+          }
+    }
+
+    template <int dim>
+    double QuasistaticSolver<dim>::FiniteStrainCell::second_derivative(unsigned int i, unsigned int j, unsigned int q,
+                                                                        const coupling::Tensor2<dim> &P) const
+    {
+      if (!mean)
+        return 0.0; // F is linear in u
+      // P : d2 F_bar / du_i du_j = alpha [a_j G_i + a_i G_j + (a_i a_j + d a_i / du_j) F] : P with
+      // d a_i / du_j = Z_ij + tr(M_j M_i) / dim (derived from the F-bar map)
+      const double da = Z(i, j) + scalar_product(M[j][q], transpose(M[i][q])) / dim;
+      return alpha[q] * (a[j][q] * contract<dim>(G[i][q], P) + a[i][q] * contract<dim>(G[j][q], P) +
+                         (a[i][q] * a[j][q] + da) * contract<dim>(F[q], P));
+    }
+
+    template <int dim>
+    void QuasistaticSolver<dim>::point_inputs(const FEValues<dim> &fe_values, std::vector<coupling::Tensor2<dim>> &inputs) const
+    {
+      const unsigned int n_q = fe_values.n_quadrature_points;
+      inputs.resize(n_q);
+      if (prm.discretization.finite_strain)
+        {
+          std::vector<Tensor<2, dim>> F;
+          std::vector<double>         alpha;
+          deformation_of_cell(fe_values, ghosted, prm.discretization.mean_dilatation, F, alpha);
+          for (unsigned int q = 0; q < n_q; ++q)
+            inputs[q] = to_tensor2<dim>(Tensor<2, dim>(alpha[q] * F[q] - Tensor<2, dim>(unit_symmetric_tensor<dim>())));
+          return;
+        }
+      std::vector<SymmetricTensor<2, dim>> strains(n_q);
+      point_strains(fe_values, strains);
+      for (unsigned int q = 0; q < n_q; ++q)
+        inputs[q] = to_tensor2<dim>(strains[q]);
     }
 
     template <int dim>
@@ -187,7 +270,7 @@ namespace fe2dem::macro
       std::vector<types::global_dof_index> dofs(dofs_per_cell);
       std::vector<std::vector<SymmetricTensor<2, dim>>> B;
       std::vector<SymmetricTensor<2, dim>>              c_grad(dofs_per_cell);
-      std::vector<std::vector<Tensor<2, dim>>>          G;                // finite strain: Grad N_i
+      FiniteStrainCell                                  fs;               // finite strain: Grad N_i, d F_bar / du_i
       std::vector<coupling::Tensor2<dim>>               a_grad(dofs_per_cell); // A : Grad N_j
       std::vector<Tensor<2, dim>>                       face_gradients(face_quadrature.size());
       for (auto &f : neumann)
@@ -206,7 +289,7 @@ namespace fe2dem::macro
             cell_internal = 0;
             cell_rhs      = 0;
             if (finite)
-              gradient_operators(fe_values, G);
+              gradient_operators(fe_values, fs);
             else
               strain_operators(fe_values, B);
             std::array<double, dim * dim> cs{}, ce{};
@@ -220,18 +303,19 @@ namespace fe2dem::macro
                 double                 stress_weight = jxw;
                 if (finite)
                   {
-                    // Total Lagrangian (step-44; Holzapfel 2000, Sec. 8.4): f_i = int Grad N_i : P dV,
-                    // K_ij = int Grad N_i : A : Grad N_j dV with A = dP/dF.
+                    // Total Lagrangian (step-44; Holzapfel 2000, Sec. 8.4): f_i = int dF_i : P dV,
+                    // K_ij = int (dF_i : A : dF_j + P : d2F_ij) dV with A = dP/dF, dF_i = Grad N_i (or
+                    // d F_bar / du_i with the mean dilatation, whose second derivative d2F_ij is not 0).
                     const auto &P = responses[k].stress;
                     for (unsigned int i = 0; i < dofs_per_cell; ++i)
-                      cell_internal(i) += contract<dim>(G[i][q], P) * jxw;
+                      cell_internal(i) += contract<dim>(fs.G_bar[i][q], P) * jxw;
                     if (with_matrix)
                       {
                         for (unsigned int j = 0; j < dofs_per_cell; ++j)
-                          a_grad[j] = apply<dim>(responses[k].tangent, G[j][q]);
+                          a_grad[j] = apply<dim>(responses[k].tangent, fs.G_bar[j][q]);
                         for (unsigned int i = 0; i < dofs_per_cell; ++i)
                           for (unsigned int j = 0; j < dofs_per_cell; ++j)
-                            cell_matrix(i, j) += contract<dim>(G[i][q], a_grad[j]) * jxw;
+                            cell_matrix(i, j) += (contract<dim>(fs.G_bar[i][q], a_grad[j]) + fs.second_derivative(i, j, q, P)) * jxw;
                       }
                     const auto F  = coupling::deformation_gradient<dim>(requests[k].strain);
                     stress        = coupling::cauchy_from_first_piola<dim>(P, F);

@@ -2,7 +2,8 @@
 // part 3), on real deal.II components at 1 rank and (macro.mpi2) 2 ranks, with the compressible
 // neo-Hookean material: homogeneous deformations exact on distorted meshes, a rigid rotation of a
 // pre-stressed specimen that adds no stress, quadratic Newton convergence (material and follower
-// pressure tangents), the small-strain solution as the load goes to zero, bad combinations named.
+// pressure tangents), the small-strain solution as the load goes to zero, F-bar against locking, bad
+// combinations named.
 #include <fe2dem/coupling/analytic_materials.h>
 #include <fe2dem/macro/parameters.h>
 #include <fe2dem/macro/quasistatic_solver.h>
@@ -14,6 +15,9 @@
 #include <Eigen/Dense>
 
 #include <cmath>
+#include <cstdio>
+#include <iomanip>
+#include <fstream>
 #include <map>
 #include <tuple>
 #include <sstream>
@@ -113,7 +117,7 @@ namespace
   }
 
   template <int dim>
-  void check_homogeneous_deformation()
+  void check_homogeneous_deformation(bool mean_dilatation)
   {
     // F = I + t (F1 - I): 30 % stretch, 20 % compression, shear; exact for Q1 on any mesh.
     const std::vector<std::string> F =
@@ -121,6 +125,7 @@ namespace
                : std::vector<std::string>{"1 + 0.3*t", "0.2*t", "0", "-0.1*t", "1 - 0.2*t", "0.1*t", "0.05*t", "0", "1 + 0.1*t"};
     auto p = parse_case(box_case(dim, homogeneous_displacement(F, dim), "finite strain", 1, 0.5));
     p.linear_solver.relative_tolerance = 1e-14;
+    p.discretization.mean_dilatation   = mean_dilatation; // F-bar = F for a homogeneous F
     auto       material = p.material.create<dim>(MPI_COMM_WORLD);
     const auto summary  = macro::run_quasistatic<dim>(p, *material, MPI_COMM_WORLD);
     ASSERT_TRUE(summary.completed) << summary.message;
@@ -134,8 +139,10 @@ namespace
   }
 } // namespace
 
-TEST(FiniteStrain, AHomogeneousDeformationIsExactIn2D) { check_homogeneous_deformation<2>(); }
-TEST(FiniteStrain, AHomogeneousDeformationIsExactIn3D) { check_homogeneous_deformation<3>(); }
+TEST(FiniteStrain, AHomogeneousDeformationIsExactIn2D) { check_homogeneous_deformation<2>(false); }
+TEST(FiniteStrain, AHomogeneousDeformationIsExactIn3D) { check_homogeneous_deformation<3>(false); }
+TEST(FiniteStrain, AHomogeneousDeformationIsExactWithFBarIn2D) { check_homogeneous_deformation<2>(true); }
+TEST(FiniteStrain, AHomogeneousDeformationIsExactWithFBarIn3D) { check_homogeneous_deformation<3>(true); }
 
 TEST(FiniteStrain, ARigidRotationOfAPrestressedSpecimenAddsNoStress)
 {
@@ -259,12 +266,15 @@ TEST(FiniteStrain, AFollowerPressureIn3DGivesItsCauchyStressAndQuadraticNewton)
   // normally) the state is homogeneous and sigma_yy = -p exactly; on a fixed base the top face tilts and
   // distorts, and Newton stays quadratic only if the pressure's load stiffness is right.
   const double p = 0.2 * young;
-  for (const bool rollers : {true, false})
+  // The fixed base again with F-bar (the mean dilatation): its consistent tangent has the second
+  // derivatives of F-bar, and Newton stays quadratic with them.
+  for (const auto &[rollers, volumetric] : {std::pair{true, "pointwise"}, {false, "pointwise"}, {false, "cell mean"}})
     {
       std::ostringstream s;
       s << "set dimension = 3\nsubsection Geometry\n set type = box\n set subdivisions = 2, 2, 2\n"
         << " set upper corner = 2, 1, 1\n set distortion = 0.2\nend\n"
-        << "subsection Finite element\n set kinematics = finite strain\nend\n"
+        << "subsection Finite element\n set kinematics = finite strain\n set volumetric strain = " << volumetric
+        << "\nend\n"
         << "subsection Boundary conditions\n";
       if (rollers)
         for (const auto &[slot, id, component] : {std::tuple{1, 0, "x"}, {2, 2, "y"}, {3, 4, "z"}})
@@ -283,11 +293,12 @@ TEST(FiniteStrain, AFollowerPressureIn3DGivesItsCauchyStressAndQuadraticNewton)
       prm.linear_solver.relative_tolerance = 1e-14;
       auto       material = prm.material.create<3>(MPI_COMM_WORLD);
       const auto summary  = macro::run_quasistatic<3>(prm, *material, MPI_COMM_WORLD);
-      ASSERT_TRUE(summary.completed) << (rollers ? "rollers: " : "fixed base: ") << summary.message;
+      ASSERT_TRUE(summary.completed) << (rollers ? "rollers: " : "fixed base: ") << volumetric << ": " << summary.message;
       for (const auto &step : summary.steps)
         {
           EXPECT_GE(step.residuals.size(), 3u) << "step " << step.step;
-          EXPECT_GT(newton_order(step.residuals), 1.8) << (rollers ? "rollers" : "fixed base") << ", step " << step.step;
+          EXPECT_GT(newton_order(step.residuals), 1.8)
+            << (rollers ? "rollers" : "fixed base") << ", " << volumetric << ", step " << step.step;
         }
       if (rollers)
         {
@@ -334,7 +345,51 @@ TEST(FiniteStrain, TheSmallStrainSolutionIsRecoveredAsTheLoadGoesToZero)
   EXPECT_LT(difference.back(), 1e-3);
 }
 
-TEST(FiniteStrain, CombinationsWithoutAFiniteStrainFormAreRefusedByName)
+TEST(FiniteStrain, FBarKeepsQ1FromLockingNearIncompressibility)
+{
+  // Kirsch's plate (prm/macro/kirsch_2d.prm) at nu = 0.4999 and a load of S = 3e4 Pa (strains 3e-5, so
+  // the small-strain solution is the exact one to about that) with finite strain: pointwise Q1 locks
+  // (the small-strain solver's L2 error is 5.1 % at refinement 3), F-bar does not (0.076 % there).
+  // With lambda = 1.7e12 Pa the round-off of P (mu F + (lambda ln J - mu) F^-T) is near 1e-4 Pa, so
+  // Newton is asked for 1e-7 of |f_int|, not 1e-10.
+  const double       nu = 0.4999, E = 1e9, mu = E / (2 * (1 + nu));
+  std::ostringstream constants;
+  constants << std::setprecision(15) << "S=3e4, a=0.5, mu=" << mu << ", kappa=" << 3 - 4 * nu;
+  std::map<std::string, double> error;
+  for (const std::string volumetric : {"pointwise", "cell mean"})
+    {
+      std::ifstream     file(std::string(FE2DEM_PRM_DIR) + "/macro/kirsch_2d.prm");
+      std::stringstream text;
+      text << file.rdbuf();
+      std::string prm = text.str();
+      for (const auto &[from, to] : std::vector<std::pair<std::string, std::string>>{
+             {"S=1e6, a=0.5, mu=384615384.615385, kappa=1.8", constants.str()},
+             {"set Poisson's ratio = 0.3", "set Poisson's ratio = 0.4999"},
+             {"set model           = linear elastic", "set model = neo-hookean"},
+             {"set global refinements = 2", "set global refinements = 3"},
+             {"set degree = 1", "set degree = 1\n  set kinematics = finite strain\n  set volumetric strain = " + volumetric},
+             {"output/macro/kirsch_2d", folder() + volumetric.substr(0, 1)}})
+        {
+          const auto at = prm.find(from);
+          ASSERT_NE(at, std::string::npos) << from;
+          prm.replace(at, from.size(), to);
+        }
+      auto p                         = parse_case(prm);
+      p.output.write_fields          = false;
+      p.newton.residual_tolerance    = 1e-7;
+      p.newton.displacement_tolerance = 1e-7;
+      auto       material   = p.material.create<2>(MPI_COMM_WORLD);
+      const auto summary    = macro::run_quasistatic<2>(p, *material, MPI_COMM_WORLD);
+      ASSERT_TRUE(summary.completed) << volumetric << ": " << summary.message;
+      error[volumetric] = summary.error_l2 / summary.exact_l2_norm;
+    }
+  EXPECT_GT(error["pointwise"], 3e-2);
+  EXPECT_LT(error["cell mean"], 1e-3);
+  std::printf("Kirsch at nu = 0.4999, finite strain: L2 error pointwise %.3g, F-bar %.3g\n", error["pointwise"],
+              error["cell mean"]);
+}
+
+TEST(FiniteStrain, AMaterialWithoutAFiniteStrainFormIsRefusedByName)
 {
   const std::string u = "t*0.01*x; 0";
   auto              p = parse_case(box_case(2, u, "finite strain", 1, 1, "von mises"));
@@ -347,16 +402,5 @@ TEST(FiniteStrain, CombinationsWithoutAFiniteStrainFormAreRefusedByName)
   catch (const base::InputError &e)
     {
       EXPECT_NE(std::string(e.what()).find("'von mises' has no finite-strain form"), std::string::npos) << e.what();
-    }
-  std::string text = box_case(2, u, "finite strain", 1, 1);
-  text.replace(text.find("set kinematics"), 0, "set volumetric strain = cell mean\n ");
-  try
-    {
-      parse_case(text);
-      FAIL() << "the cell mean dilatation with finite strain was accepted";
-    }
-  catch (const base::InputError &e)
-    {
-      EXPECT_NE(std::string(e.what()).find("cell mean is a small-strain operator"), std::string::npos) << e.what();
     }
 }
