@@ -204,6 +204,18 @@ TEST(FiniteStrain, ARigidRotationOfAPrestressedSpecimenAddsNoStress)
 
 namespace
 {
+  /// Time (4 steps to t = 1), Newton to 1e-12, neo-Hookean, output without fields: the end of a case.
+  std::string four_steps_neo_hookean()
+  {
+    std::ostringstream s;
+    s << "subsection Time\n set end time = 1\n set initial step = 0.25\n set maximum step = 0.25\nend\n"
+      << "subsection Newton\n set residual tolerance = 1e-12\n set displacement tolerance = 1e-12\nend\n"
+      << "subsection Material\n set model = neo-hookean\n set Young's modulus = " << young
+      << "\n set Poisson's ratio = " << poisson << "\nend\n"
+      << "subsection Output\n set folder = " << folder() << "\n set fields = false\n set print newton iterations = false\nend\n";
+    return s.str();
+  }
+
   /// A 2 x 1 block on rollers (x = 0 in x, y = 0 in y), a load on top (id 3): a pressure or a traction.
   std::string loaded_block(const std::string &load, const std::string &kinematics)
   {
@@ -218,11 +230,7 @@ namespace
       << "  set function = 0\n end\n"
       << " subsection Boundary 3\n  set boundary id = 3\n  set type = " << load << "\n end\n"
       << "end\n"
-      << "subsection Time\n set end time = 1\n set initial step = 0.25\n set maximum step = 0.25\nend\n"
-      << "subsection Newton\n set residual tolerance = 1e-12\n set displacement tolerance = 1e-12\nend\n"
-      << "subsection Material\n set model = neo-hookean\n set Young's modulus = " << young
-      << "\n set Poisson's ratio = " << poisson << "\nend\n"
-      << "subsection Output\n set folder = " << folder() << "\n set fields = false\n set print newton iterations = false\nend\n";
+      << four_steps_neo_hookean();
     return s.str();
   }
 } // namespace
@@ -284,11 +292,7 @@ TEST(FiniteStrain, AFollowerPressureIn3DGivesItsCauchyStressAndQuadraticNewton)
         s << " subsection Boundary 1\n  set boundary id = 2\n  set type = displacement\n  set function = 0\n end\n";
       s << " subsection Boundary 4\n  set boundary id = 3\n  set type = pressure\n  set function = t*" << p << "\n end\n"
         << "end\n"
-        << "subsection Time\n set end time = 1\n set initial step = 0.25\n set maximum step = 0.25\nend\n"
-        << "subsection Newton\n set residual tolerance = 1e-12\n set displacement tolerance = 1e-12\nend\n"
-        << "subsection Material\n set model = neo-hookean\n set Young's modulus = " << young
-        << "\n set Poisson's ratio = " << poisson << "\nend\n"
-        << "subsection Output\n set folder = " << folder() << "\n set fields = false\n set print newton iterations = false\nend\n";
+        << four_steps_neo_hookean();
       auto prm = parse_case(s.str());
       prm.linear_solver.relative_tolerance = 1e-14;
       auto       material = prm.material.create<3>(MPI_COMM_WORLD);
