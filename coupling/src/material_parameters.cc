@@ -182,6 +182,10 @@ namespace fe2dem::coupling
     prm.declare_entry("loading strain rate", "0", Double(0),
                       "> 0: instead of loading steps, the steps in which the largest strain component of the "
                       "increment changes at this rate [1/s] (the same inertial number for every increment)");
+    prm.declare_entry("loading inertial number", "0", Double(0),
+                      "> 0: instead of loading steps, the steps of the rate g at which the drive's inertial number "
+                      "I = g d sqrt(rho / p) is this (d the mean diameter, p the pressure of the converged state; "
+                      "quasi-static below about 1e-3), 'loading steps' at most and where p <= 0");
     prm.declare_entry("unbalanced force tolerance", "0.01", Double(0), "relaxation ends below this unbalanced-force ratio ...");
     prm.declare_entry("kinetic energy ratio tolerance", "1e-4", Double(0), "... and kinetic/elastic energy below this");
     prm.declare_entry("maximum relaxation steps", "20000", Integer(0), "relaxation cap per evaluation (then 'not converged')");
@@ -231,6 +235,7 @@ namespace fe2dem::coupling
     integration.parse(prm);
     rve.loading_steps           = prm.get_integer("loading steps");
     rve.loading_strain_rate     = prm.get_double("loading strain rate");
+    rve.loading_inertial_number = prm.get_double("loading inertial number");
     rve.exponential_map         = prm.get("cell deformation") == "exp(strain)";
     rve.unbalanced_tolerance    = prm.get_double("unbalanced force tolerance");
     rve.kinetic_ratio_tolerance = prm.get_double("kinetic energy ratio tolerance");

@@ -172,7 +172,7 @@ namespace fe2dem::macro
         for (const auto &cell : triangulation.active_cell_iterators())
           if (cell->is_locally_owned())
             for (const auto &face : cell->face_iterators())
-              if (face->at_boundary() && face->boundary_id() == id)
+              if (face->at_boundary() && face->boundary_id() == static_cast<types::boundary_id>(id))
                 return face->center();
         return std::nullopt;
       };

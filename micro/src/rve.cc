@@ -17,14 +17,36 @@ namespace fe2dem::micro
     require(check_every >= 1, "check every", check_every, ">= 1");
     require(loading_strain_rate >= 0.0 && std::isfinite(loading_strain_rate), "loading strain rate",
             loading_strain_rate, ">= 0 (0: loading steps)");
+    require(loading_inertial_number >= 0.0 && std::isfinite(loading_inertial_number), "loading inertial number",
+            loading_inertial_number, ">= 0 (0: loading steps)");
+    if (loading_strain_rate > 0.0 && loading_inertial_number > 0.0)
+      throw InputError("parameters 'loading strain rate' and 'loading inertial number' both set: the drive's steps "
+                       "follow one of them (set the other to 0)");
   }
 
-  unsigned long RveParameters::steps_for(double largest_strain_change, double time_step) const
+  unsigned long RveParameters::steps_for(double largest_strain_change, double time_step, double inertial_time) const
   {
-    if (loading_strain_rate <= 0.0)
+    const bool   inertial = loading_inertial_number > 0.0 && inertial_time > 0.0;
+    if (loading_strain_rate <= 0.0 && !inertial)
       return loading_steps;
-    const double steps = std::ceil(largest_strain_change / (loading_strain_rate * time_step));
-    return steps < 1.0 ? 1ul : steps > 1e12 ? 1000000000000ul : static_cast<unsigned long>(steps);
+    const double rate  = inertial ? loading_inertial_number / inertial_time : loading_strain_rate;
+    const double steps = std::ceil(largest_strain_change / (rate * time_step));
+    const double most  = inertial ? static_cast<double>(loading_steps) : 1e12;
+    return steps < 1.0 ? 1ul : steps > most ? static_cast<unsigned long>(most) : static_cast<unsigned long>(steps);
+  }
+
+  template <int dim, class Law>
+  double inertial_time(const DemSystem<dim, Law> &system)
+  {
+    const double p = -system.stress().trace() / dim;
+    const auto  &radius = system.particles().radius;
+    if (!(p > 0.0) || radius.empty())
+      return 0.0;
+    double sum = 0.0;
+    for (const double r : radius)
+      sum += r;
+    const double diameter = 2.0 * sum / static_cast<double>(radius.size());
+    return diameter * std::sqrt(system.integration_parameters().density / p);
   }
 
   namespace
@@ -96,7 +118,8 @@ namespace fe2dem::micro
         const Mat<dim> H0      = system.cell().reference_matrix();
         const Mat<dim> F_start = system.cell().deformation();
         const auto     F_at    = path(F_start); // F(t/T), evaluated from the path, never accumulated
-        const auto     n = parameters_.steps_for((F_target - F_start).cwiseAbs().maxCoeff(), system.time_step());
+        const auto     n = parameters_.steps_for((F_target - F_start).cwiseAbs().maxCoeff(), system.time_step(),
+                                                 parameters_.loading_inertial_number > 0.0 ? inertial_time(system) : 0.0);
         for (unsigned long k = 1; k <= n; ++k)
           system.step(F_at(static_cast<double>(k) / n) * H0);
         response.steps = n;
@@ -214,7 +237,9 @@ namespace fe2dem::micro
     has_trial_ = false;
   }
 
-#define FE2DEM_INSTANTIATE(dim, Law) template class Rve<dim, Law>;
+#define FE2DEM_INSTANTIATE(dim, Law) \
+  template class Rve<dim, Law>; \
+  template double inertial_time<dim, Law>(const DemSystem<dim, Law> &);
   FE2DEM_FOR_EACH_SYSTEM(FE2DEM_INSTANTIATE)
 #undef FE2DEM_INSTANTIATE
 } // namespace fe2dem::micro

@@ -73,6 +73,53 @@ TEST(Rve, LoadingStrainRateSetsTheStepsFromTheLargestStrainChange)
   EXPECT_THROW((Rve<3, LinearSpringDashpot>(system, rp)), std::exception);
 }
 
+TEST(Rve, LoadingInertialNumberSetsTheRateFromThePressureAndTheDiameter)
+{
+  // The lattice above carries p = k_n delta / a^2 on d = 2 r, so the inertial number I = g d sqrt(rho / p)
+  // (rve.h) asks for the rate g = I / (d sqrt(rho / p)) and ceil(|d eps|_max / (g dt)) loading steps.
+  const double r = 1e-3, delta = 2e-5, a = 2 * r - delta, kn = 1e5, dt = 1e-6, rho = 2650, I = 1e-3;
+  auto         system = cubic_lattice(r, delta, kn, dt);
+  system.compute_forces();
+  const double expected_time = 2 * r * std::sqrt(rho * a * a / (kn * delta));
+  EXPECT_NEAR(inertial_time(system), expected_time, 1e-12 * expected_time);
+  RveParameters rp;
+  rp.loading_inertial_number = I;
+  Mat<3> strain              = Mat<3>::Zero();
+  strain(0, 0)               = -7.3e-4;
+  const double steps         = 7.3e-4 * expected_time / (I * dt); // 105.3
+  ASSERT_GT(steps - std::floor(steps), 0.05);
+  {
+    Rve<3, LinearSpringDashpot> rve(system, rp);
+    const auto                  response = rve.apply_strain(strain);
+    ASSERT_EQ(response.status, RveStatus::converged) << response.message;
+    EXPECT_EQ(response.steps, static_cast<unsigned long>(std::ceil(steps)));
+  }
+  rp.loading_steps = 50; // the most the drive takes
+  {
+    Rve<3, LinearSpringDashpot> rve(system, rp);
+    EXPECT_EQ(rve.apply_strain(strain).steps, 50u);
+  }
+  // no pressure (the lattice opened: no contact), no inertial number: the loading steps
+  auto open = cubic_lattice(r, -2e-5, kn, dt);
+  open.compute_forces();
+  EXPECT_EQ(inertial_time(open), 0.0);
+  Rve<3, LinearSpringDashpot> rve(open, rp);
+  EXPECT_EQ(rve.apply_strain(strain).steps, 50u);
+  rp.loading_strain_rate = 1.0; // both set: refused, naming them
+  try
+    {
+      rp.validate();
+      ADD_FAILURE() << "both accepted";
+    }
+  catch (const std::exception &e)
+    {
+      EXPECT_NE(std::string(e.what()).find("'loading inertial number'"), std::string::npos) << e.what();
+    }
+  rp.loading_strain_rate     = 0.0;
+  rp.loading_inertial_number = -1e-3;
+  EXPECT_THROW(rp.validate(), std::exception);
+}
+
 TEST(Rve, AGasWithIsolatedPairsHasComeApart)
 {
   // Z_m = (2 Nc - N1) / (Np - N0 - N1) is 0 when every contact joins two particles with no other

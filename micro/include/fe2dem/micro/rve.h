@@ -12,6 +12,9 @@ namespace fe2dem::micro
   {
     unsigned long loading_steps          = 2000;  ///< DEM steps from the committed to the target strain ...
     double        loading_strain_rate    = 0.0;   ///< ... or, when > 0, as many as this rate [1/s] needs
+    /// ... or, when > 0, as many as keep the drive's inertial number I = rate d sqrt(rho / p) at this value,
+    /// loading_steps at most (p of the state the drive starts from; loading_steps where p <= 0)
+    double        loading_inertial_number = 0.0;
     double        unbalanced_tolerance   = 1e-2;  ///< relaxation ends below this unbalanced-force ratio ...
     double        kinetic_ratio_tolerance = 1e-4; ///< ... and kinetic / elastic energy below this
     unsigned long max_relaxation_steps   = 20000; ///< relaxation cap
@@ -23,8 +26,9 @@ namespace fe2dem::micro
 
     void validate() const;
     /// Loading steps for a change of the deformation gradient: loading_steps, or with a strain rate the
-    /// steps in which its largest component changes at that rate (at least one).
-    unsigned long steps_for(double largest_strain_change, double time_step) const;
+    /// steps in which its largest component changes at that rate (at least one), or with an inertial
+    /// number those of the rate I / inertial_time (inertial_time = d sqrt(rho / p), 0: no pressure).
+    unsigned long steps_for(double largest_strain_change, double time_step, double inertial_time = 0.0) const;
   };
 
   enum class RveStatus
@@ -69,6 +73,12 @@ namespace fe2dem::micro
   /// R of the polar decomposition F = R U (I for a symmetric F).
   template <int dim>
   Mat<dim> polar_rotation(const Mat<dim> &F);
+
+  /// d sqrt(rho / p) of a state, d the mean diameter, p = -tr(sigma) / dim of its last force pass: the
+  /// inertial number of a strain rate g is I = g d sqrt(rho / p) (GDR MiDi, Eur. Phys. J. E 14 (2004)
+  /// 341; quasi-static below about 1e-3: da Cruz et al., Phys. Rev. E 72 (2005) 021309). 0 where p <= 0.
+  template <int dim, class Law>
+  double inertial_time(const DemSystem<dim, Law> &system);
 
   template <int dim>
   bool came_apart(const Diagnostics<dim> &d)
