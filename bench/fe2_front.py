@@ -75,6 +75,9 @@ KNOBS = {
 DRIVING = {
     "relaxation cap 5000": dem(maximum_relaxation_steps="5000"),
     "loading rate 1/s": dem(loading_strain_rate="1"),
+    # the drive's steps from a bound on its inertial number (issue 25, 2), loading steps 1000 at most
+    "inertial number 5e-4": dem(loading_inertial_number="5e-4"),
+    "inertial number 1e-3": dem(loading_inertial_number="1e-3"),
     "time step / 2": {("Material", "DEM RVE", "Integration", "time step"): "2.25e-6",
                       "reference rve": {("Integration", "time step"): "2.25e-6"}},
 }

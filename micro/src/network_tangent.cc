@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 #include <vector>
 
 namespace fe2dem::micro
@@ -43,6 +44,26 @@ namespace fe2dem::micro
       Vec<dim>                         force; ///< the force on j
     };
 
+    /// d h of a sticking contact by dl, dw and dts: the tangential spring carried with the frame
+    /// (projection -(h . dn) n, the twist (n . dts) n x h), plus -k_t P d(delta), d(delta) = dl - dw x n
+    /// (the contact points' motion)
+    template <int dim>
+    std::tuple<Mat<dim>, Eigen::Matrix<double, dim, n_rot(dim)>, Eigen::Matrix<double, dim, n_rot(dim)>>
+    sticking_jacobian(const Vec<dim> &l, const Vec<dim> &h, double kt)
+    {
+      constexpr int  nr = n_rot(dim);
+      const double   d  = l.norm();
+      const Vec<dim> n  = l / d;
+      const Mat<dim> P  = Mat<dim>::Identity() - n * n.transpose();
+      const auto     Xn = cross_matrix<dim>(n);
+      Mat<dim>       A_l = -kt * P - n * h.transpose() * P / d;
+      Eigen::Matrix<double, dim, nr> A_w = kt * Xn.transpose(); // -k_t P (-(dw x n)), dw x n = X(n)^T dw
+      Eigen::Matrix<double, dim, nr> A_s = Eigen::Matrix<double, dim, nr>::Zero();
+      if constexpr (dim == 3)
+        A_s = (Xn * h) * n.transpose();
+      return {A_l, A_w, A_s};
+    }
+
     template <int dim>
     ContactJacobian<dim> contact_jacobian(const Vec<dim> &l, double fn, const Vec<dim> &h, double kn, double kt,
                                           double mu, bool sliding, double a_i, double a_j)
@@ -53,13 +74,7 @@ namespace fe2dem::micro
       const Vec<dim> n = l / d;
       const Md       P = Md::Identity() - n * n.transpose(); // dn = P dl / d
       const auto     Xn = cross_matrix<dim>(n);
-      // d of the tangential spring's trial value: carried with the frame (projection -(h . dn) n, the
-      // twist (n . dts) n x h), plus -k_t P d(delta), d(delta) = dl - dw x n (the contact points' motion)
-      Md A_l = -kt * P - n * h.transpose() * P / d;
-      Eigen::Matrix<double, dim, nr> A_w = kt * Xn.transpose(); // -k_t P (-(dw x n)), dw x n = X(n)^T dw
-      Eigen::Matrix<double, dim, nr> A_s = Eigen::Matrix<double, dim, nr>::Zero();
-      if constexpr (dim == 3)
-        A_s = (Xn * h) * n.transpose();
+      const auto [A_l, A_w, A_s] = sticking_jacobian<dim>(l, h, kt);
       // d f_n = k_n d(overlap) = -k_n n . dl
       const Eigen::Matrix<double, 1, dim> dfn = -kn * n.transpose();
       Md                             T_l = A_l;
@@ -94,8 +109,12 @@ namespace fe2dem::micro
     }
   } // namespace
 
+  namespace
+  {
+  /// The tangents; with all_sticking every contact sticks, and `keep` (if given) gets what elastic_violation
+  /// needs.
   template <int dim, class Law>
-  NetworkTangent<dim> network_tangent(DemSystem<dim, Law> &system)
+  NetworkTangent<dim> build_network(DemSystem<dim, Law> &system, bool all_sticking, ElasticNetwork<dim> *keep)
   {
     constexpr int          nr = n_rot(dim), n_e = dim * dim;
     NetworkTangent<dim>    out;
@@ -128,7 +147,11 @@ namespace fe2dem::micro
         const Vec<dim> l    = p.x[j] - p.x[i] + offsets[pairs.image[c]];
         const double   sumr = p.radius[i] + p.radius[j], dist = l.norm();
         if (!(dist < sumr))
-          continue;
+          {
+            if (keep)
+              keep->gaps.push_back({i, j, l, dist - sumr});
+            continue;
+          }
         const double overlap = sumr - dist, r_eff = p.radius[i] * p.radius[j] / sumr;
         Touching     t{i, j, l, Vec<dim>::Zero(), Law::elastic_normal_force(law, r_eff, overlap),
                    Law::normal_stiffness(law, r_eff, overlap),
@@ -140,6 +163,7 @@ namespace fe2dem::micro
             const double hn = t.h.norm(), limit = law.friction * std::max(t.fn, 0.0);
             t.sliding       = hn > 0.0 && hn >= limit * (1.0 - 1e-12);
             out.n_sliding += t.sliding;
+            t.sliding = t.sliding && !all_sticking;
           }
         contacts.push_back(t);
         ++count[i], ++count[j];
@@ -290,7 +314,101 @@ namespace fe2dem::micro
       for (int c = 0; c < n_e; ++c)
         out.relaxed[r * n_e + c] = relaxed(r, c), out.locked[r * n_e + c] = locked(r, c);
     out.ok = true;
+    if (keep)
+      {
+        keep->friction = law.friction;
+        double r_min = p.radius.empty() ? 0.0 : p.radius[0];
+        for (const double r : p.radius)
+          r_min = std::min(r_min, r), keep->largest_radius = std::max(keep->largest_radius, r);
+        keep->skin = system.integration_parameters().skin_ratio * r_min;
+        keep->dq_dE    = dq;
+        keep->first_translation = first_translation;
+        keep->first_spin        = first_spin;
+        for (const Touching &t : contacts)
+          keep->contacts.push_back({t.i, t.j, t.l, t.h, t.fn, t.kn, t.kt, t.a_i, t.a_j});
+      }
     return out;
+  }
+  } // namespace
+
+  template <int dim, class Law>
+  NetworkTangent<dim> network_tangent(DemSystem<dim, Law> &system)
+  {
+    return build_network<dim, Law>(system, false, nullptr);
+  }
+
+  template <int dim, class Law>
+  ElasticNetwork<dim> elastic_network(DemSystem<dim, Law> &system)
+  {
+    ElasticNetwork<dim> network;
+    system.rebuild_neighbor_list(); // every pair within the skin listed
+    network.tangent = build_network<dim, Law>(system, true, &network);
+    return network;
+  }
+
+  template <int dim>
+  std::string elastic_violation(const ElasticNetwork<dim> &network, const Mat<dim> &dE, double margin)
+  {
+    constexpr int nr = n_rot(dim);
+    if (!network.tangent.ok)
+      return "no network tangent: " + network.tangent.failure;
+    Eigen::Matrix<double, dim * dim, 1> e;
+    for (int a = 0; a < dim; ++a)
+      for (int b = 0; b < dim; ++b)
+        e[a * dim + b] = dE(a, b);
+    const Eigen::VectorXd q = network.dq_dE * e;
+    auto displacement = [&](std::uint32_t k) {
+      Vec<dim> u = Vec<dim>::Zero();
+      if (const long at = network.first_translation[k]; at >= 0)
+        for (int a = 0; a < dim; ++a)
+          u[a] = q[at + a];
+      return u;
+    };
+    auto rotation = [&](std::uint32_t k) {
+      Eigen::Matrix<double, nr, 1> w = Eigen::Matrix<double, nr, 1>::Zero();
+      if (const long at = network.first_spin[k]; at >= 0)
+        for (int a = 0; a < nr; ++a)
+          w[a] = q[at + a];
+      return w;
+    };
+    auto describe = [](const char *what, std::size_t k, double value, double bound) {
+      return std::string(what) + " (contact row " + std::to_string(k) + ": " + std::to_string(value) + " against " +
+             std::to_string(bound) + ")";
+    };
+    for (std::size_t k = 0; k < network.contacts.size(); ++k)
+      {
+        const auto    &c  = network.contacts[k];
+        const Vec<dim> dl = dE * c.l + displacement(c.j) - displacement(c.i);
+        const Vec<dim> n  = c.l.normalized();
+        const double   fn = c.fn - c.kn * n.dot(dl); // d f_n = k_n d(overlap) = -k_n n . dl
+        if (fn < margin * c.fn)
+          return describe("a contact opens", k, fn, margin * c.fn);
+        if (c.kt > 0.0)
+          {
+            const auto [A_l, A_w, A_s] = sticking_jacobian<dim>(c.l, c.h, c.kt);
+            const auto th_i = rotation(c.i), th_j = rotation(c.j);
+            const Vec<dim> h = c.h + A_l * dl + A_w * (c.a_i * th_i + c.a_j * th_j) + A_s * (0.5 * (th_i + th_j));
+            if (h.norm() > (1.0 - margin) * network.friction * fn)
+              return describe("a contact reaches its Coulomb limit", k, h.norm(), (1.0 - margin) * network.friction * fn);
+          }
+      }
+    double largest_u = 0.0;
+    for (std::size_t k = 0; k < network.first_translation.size(); ++k)
+      largest_u = std::max(largest_u, displacement(static_cast<std::uint32_t>(k)).norm());
+    // an unlisted pair (gap > skin after the rebuild) closes by at most |u_i| + |u_j| + |dE| |l|
+    const double reach = 2.0 * largest_u + dE.norm() * (2.0 * network.largest_radius + network.skin);
+    if (reach >= network.skin)
+      return "the increment may close a gap beyond the Verlet skin (" + std::to_string(reach) + " m of " +
+             std::to_string(network.skin) + " m)";
+    for (std::size_t k = 0; k < network.gaps.size(); ++k)
+      {
+        const auto    &g  = network.gaps[k];
+        const Vec<dim> dl = dE * g.l + displacement(g.j) - displacement(g.i);
+        const double   gap = g.gap + g.l.normalized().dot(dl);
+        if (gap < margin * g.gap)
+          return describe("a gap closes", k, gap, margin * g.gap);
+      }
+    return {};
   }
 
   template <int dim>
@@ -315,9 +433,13 @@ namespace fe2dem::micro
     return sym;
   }
 
-#define FE2DEM_INSTANTIATE(dim, Law) template NetworkTangent<dim> network_tangent(DemSystem<dim, Law> &);
+#define FE2DEM_INSTANTIATE(dim, Law) \
+  template NetworkTangent<dim> network_tangent(DemSystem<dim, Law> &); \
+  template ElasticNetwork<dim> elastic_network(DemSystem<dim, Law> &);
   FE2DEM_FOR_EACH_SYSTEM(FE2DEM_INSTANTIATE)
 #undef FE2DEM_INSTANTIATE
   template std::array<double, 16> strain_tangent<2>(const std::array<double, 16> &, const Mat<2> &);
   template std::array<double, 81> strain_tangent<3>(const std::array<double, 81> &, const Mat<3> &);
+  template std::string elastic_violation<2>(const ElasticNetwork<2> &, const Mat<2> &, double);
+  template std::string elastic_violation<3>(const ElasticNetwork<3> &, const Mat<3> &, double);
 } // namespace fe2dem::micro

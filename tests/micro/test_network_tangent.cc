@@ -154,3 +154,96 @@ TEST(NetworkTangent, ASlidingLatticeGivesTheForwardProbeOfItsLoadingDirection)
   const auto C_sticking = strain_tangent<2>(network_tangent(sticking).relaxed, Mat<2>::Identity());
   EXPECT_GT(C_sticking[0] - C[0], 0.1 * C[0]);
 }
+
+namespace
+{
+  /// sigma + d sigma / dE : dE of the network (its stress at rest plus the linear response)
+  template <int dim>
+  Mat<dim> linear_answer(const ElasticNetwork<dim> &network, const Mat<dim> &stress, const Mat<dim> &dE)
+  {
+    Mat<dim> sigma = stress;
+    for (int a = 0; a < dim; ++a)
+      for (int b = 0; b < dim; ++b)
+        for (int e = 0; e < dim; ++e)
+          for (int f = 0; f < dim; ++f)
+            sigma(a, b) += network.tangent.relaxed[at<dim>(a, b, e, f)] * dE(e, f);
+    return sigma;
+  }
+
+  RveParameters tight_rve()
+  {
+    RveParameters rp;
+    rp.loading_steps = 200, rp.unbalanced_tolerance = 1e-10, rp.kinetic_ratio_tolerance = 1e-16;
+    rp.max_relaxation_steps = 400000;
+    return rp;
+  }
+} // namespace
+
+TEST(ElasticNetwork, ASmallIncrementIsElasticAndAnsweredByTheNetwork)
+{
+  // A random packing at rest (mu = 0.5, compacted frictionless: no contact near its Coulomb limit): a
+  // 1e-6 increment keeps every contact elastic, and the network's linear answer is the DEM answer; a
+  // 1e-2 shear does not, and the bound says so before the DEM shows it.
+  auto system = dense_packing<2>(60, 1e5, 0.5, 7);
+  relax(system, 1e-10, 400000);
+  system.zero_velocities();
+  const Rve<2, LinearSpringDashpot> rve(system, tight_rve());
+  DemSystem<2, LinearSpringDashpot> copy    = rve.committed();
+  const auto                        network = elastic_network(copy);
+  ASSERT_TRUE(network.tangent.ok) << network.tangent.failure;
+  EXPECT_GT(network.gaps.size(), 0u);
+  Mat<2> strain;
+  strain << -1e-6, 0.4e-6, 0.4e-6, 0.3e-6;
+  EXPECT_EQ(elastic_violation<2>(network, strain, 0.1), "");
+  const Mat<2> sigma0 = rve.committed().stress();
+  const Mat<2> dem    = rve.probe(strain).stress;
+  const Mat<2> linear = linear_answer<2>(network, sigma0, strain); // F = I: dE = d eps
+  std::printf("elastic increment: |DEM - network| / |DEM - sigma0| = %.3g\n", (dem - linear).norm() / (dem - sigma0).norm());
+  EXPECT_LT((dem - linear).norm(), 1e-4 * (dem - sigma0).norm());
+  Mat<2> shear;
+  shear << 0, 1e-2, 1e-2, 0;
+  const std::string why = elastic_violation<2>(network, shear, 0.1);
+  EXPECT_NE(why, "");
+  std::printf("1e-2 shear: %s\n", why.c_str());
+}
+
+TEST(ElasticNetwork, ASlidingLatticeUnloadsElasticallyAndSlidesOnLoading)
+{
+  // The sliding lattice of the test above (16 of 24 contacts at the Coulomb limit after a compression
+  // along x): compressing further slides them (not elastic); unloading a little makes them stick, and
+  // the answer is the sticking network's, stiffer than the sliding one (what a quiet point past a peak
+  // does).
+  const double r = 1e-3, L = 2 * r * (1 - 1e-3), t = 2e-3;
+  const auto   p = hexagonal_8(r, L);
+  LinearSpringDashpot::Parameters law;
+  law.kn = 1e6, law.kt = 0.5e6, law.friction = 0.02;
+  DemSystem<2, LinearSpringDashpot> lattice(p.cell, p.x, p.radius, law, integration(1e-6, t));
+  Rve<2, LinearSpringDashpot> rve(lattice, tight_rve());
+  Mat<2> strain = Mat<2>::Zero();
+  strain(0, 0)  = -2e-4;
+  ASSERT_EQ(rve.apply_strain(strain).status, RveStatus::converged);
+  rve.commit();
+  DemSystem<2, LinearSpringDashpot> state   = rve.committed();
+  const auto                        network = elastic_network(state);
+  ASSERT_TRUE(network.tangent.ok) << network.tangent.failure;
+  EXPECT_EQ(network.tangent.n_sliding, 16u); // at the limit, linearized as sticking
+  const Mat<2> F = rve.committed().cell().deformation();
+  Mat<2>       step = Mat<2>::Zero();
+  step(0, 0)        = -1e-6;
+  const std::string loading = elastic_violation<2>(network, Mat<2>(step * F.inverse()), 0.1);
+  EXPECT_NE(loading.find("Coulomb"), std::string::npos) << loading;
+  step(0, 0) = 3e-5; // unloading, by enough to bring every contact inside (1 - m) of its limit
+  const Mat<2> dE = step * F.inverse();
+  EXPECT_EQ(elastic_violation<2>(network, dE, 0.1), "");
+  const Mat<2> sigma0 = rve.committed().stress();
+  const Mat<2> dem    = rve.probe(Mat<2>(strain + step)).stress;
+  const Mat<2> linear = linear_answer<2>(network, sigma0, dE);
+  std::printf("unloading: |DEM - network| / |DEM - sigma0| = %.3g\n", (dem - linear).norm() / (dem - sigma0).norm());
+  EXPECT_LT((dem - linear).norm(), 1e-4 * (dem - sigma0).norm());
+  // the sliding network's answer to the same unloading is off by its softness
+  DemSystem<2, LinearSpringDashpot> again   = rve.committed();
+  const auto                        sliding = network_tangent(again);
+  ElasticNetwork<2>                 soft    = network;
+  soft.tangent                              = sliding;
+  EXPECT_GT((dem - linear_answer<2>(soft, sigma0, dE)).norm(), 0.05 * (dem - sigma0).norm());
+}

@@ -19,8 +19,12 @@
 
 #include <fe2dem/micro/dem_system.h>
 
+#include <Eigen/Dense>
+
 #include <array>
+#include <cstdint>
 #include <string>
+#include <vector>
 
 namespace fe2dem::micro
 {
@@ -41,6 +45,44 @@ namespace fe2dem::micro
   /// at rest (relaxed), since the linearization is about an equilibrium.
   template <int dim, class Law>
   NetworkTangent<dim> network_tangent(DemSystem<dim, Law> &system);
+
+  /// The network of a state at rest with every contact sticking, kept to answer strain increments:
+  /// its linear (elastic) response, valid while no contact slides, opens or closes (issue 25, 3).
+  template <int dim>
+  struct ElasticNetwork
+  {
+    NetworkTangent<dim> tangent; ///< relaxed: d sigma / dE of the sticking network
+    struct Contact
+    {
+      std::uint32_t i, j;
+      Vec<dim>      l, h; ///< branch vector i -> j, tangential force on j
+      double        fn, kn, kt, a_i, a_j;
+    };
+    struct Gap
+    {
+      std::uint32_t i, j;
+      Vec<dim>      l;
+      double        gap; ///< distance - (r_i + r_j) > 0
+    };
+    std::vector<Contact> contacts;
+    std::vector<Gap>     gaps; ///< the pairs of the Verlet list that do not touch
+    std::vector<long>    first_translation, first_spin; ///< a particle's dofs (-1: none, it moves affinely)
+    Eigen::MatrixXd      dq_dE; ///< the particles' dofs per unit component of dE (n_dofs x dim^2)
+    double               friction = 0;
+    double               skin = 0, largest_radius = 0; ///< the Verlet skin: pairs beyond it are not listed
+  };
+
+  /// (rebuilds the system's Verlet list first)
+  template <int dim, class Law>
+  ElasticNetwork<dim> elastic_network(DemSystem<dim, Law> &system);
+
+  /// Whether the increment dE (the cell's displacement gradient in the current configuration) keeps the
+  /// network elastic with a margin m in (0, 1): every contact keeps f_n >= m f_n0 and stays inside
+  /// (1 - m) of its Coulomb limit, every gap keeps m of itself, no pair beyond the Verlet skin can close
+  /// (2 |u|_max + |dE| (2 r_max + skin) below the skin), by the network's linear response. Empty
+  /// when it does; else what breaks it, named.
+  template <int dim>
+  std::string elastic_violation(const ElasticNetwork<dim> &network, const Mat<dim> &dE, double margin);
 
   /// C_abgh = d sym(sigma)_ab / d eps_gh for a cell driven as H = (I + eps) H0 from its deformation
   /// F = I + eps (dE = d eps F^-1), symmetrized in (a, b) and (g, h): the tangent that finite-difference
