@@ -139,6 +139,48 @@ namespace fe2dem::coupling
   }
 
   template <int dim, class Law>
+  std::optional<std::pair<PointAnswer<dim>, Tensor4<dim>>> DemPoint<dim, Law>::quiet_answer(const Tensor2<dim> &strain,
+                                                                                            double margin) const
+  {
+    const auto &committed = rve_.committed();
+    if (!network_)
+      {
+        DemSystem<dim, Law> copy = committed; // the network rebuilds the copy's Verlet list
+        network_                 = std::make_shared<const ElasticNetwork<dim>>(elastic_network(copy));
+      }
+    if (!network_->tangent.ok)
+      return std::nullopt;
+    const Mat<dim> F_c = committed.cell().deformation();
+    const Mat<dim> F   = finite_strain_ ? deformation_gradient<dim>(strain)
+                                        : deformation_for<dim>(to_matrix<dim>(strain), rve_.parameters().exponential_map);
+    if (!F.allFinite())
+      return std::nullopt;
+    const Mat<dim> dE = (F - F_c) * F_c.inverse(); // the cell's displacement gradient, current configuration
+    if (!elastic_violation<dim>(*network_, dE, margin).empty())
+      return std::nullopt;
+    // sigma = sigma_c + (d sigma / dE) : dE, the network's linear response (network_tangent.h)
+    const Tensor4<dim> &C     = network_->tangent.relaxed;
+    Mat<dim>            sigma = to_matrix<dim>(symmetric_part<dim>(committed.diagnostics().stress));
+    for (int a = 0; a < dim; ++a)
+      for (int b = 0; b < dim; ++b)
+        for (int e = 0; e < dim; ++e)
+          for (int f = 0; f < dim; ++f)
+            sigma(a, b) += C[((a * dim + b) * dim + e) * dim + f] * dE(e, f);
+    sigma = 0.5 * (sigma + sigma.transpose());
+    PointAnswer<dim> answer;
+    answer.status = MaterialStatus::converged;
+    answer.work   = 0;
+    if (finite_strain_)
+      {
+        answer.stress = first_piola_from_cauchy<dim>(sigma, F);
+        return std::make_pair(answer, piola_tangent_from_velocity_gradient<dim>(C, sigma, F));
+      }
+    answer.stress = symmetric_part<dim>(sigma);
+    // d eps = dF, dE = d eps F_c^-1 (exp(eps): the same to first order)
+    return std::make_pair(answer, Tensor4<dim>(micro::strain_tangent<dim>(C, F_c)));
+  }
+
+  template <int dim, class Law>
   PointAnswer<dim> DemPoint<dim, Law>::probe(const Tensor2<dim> &strain) const
   {
     if (finite_strain_)
@@ -165,6 +207,7 @@ namespace fe2dem::coupling
   void DemPoint<dim, Law>::commit()
   {
     rve_.commit();
+    network_.reset();
     committed_steps_ = trial_steps_;
   }
 
@@ -183,6 +226,7 @@ namespace fe2dem::coupling
     DemSystem<dim, Law> state = rve_.committed();
     committed_steps_          = load_point_bytes(bytes, state);
     rve_.restore_committed(state);
+    network_.reset();
     trial_steps_ = committed_steps_;
   }
 

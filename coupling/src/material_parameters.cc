@@ -11,6 +11,7 @@ namespace fe2dem::coupling
 {
   using dealii::ParameterHandler;
   using dealii::Patterns::Anything;
+  using dealii::Patterns::Bool;
   using dealii::Patterns::Double;
   using dealii::Patterns::Selection;
 
@@ -206,6 +207,18 @@ namespace fe2dem::coupling
     prm.declare_entry("probe size", "1e-3", Double(0),
                       "strain perturbation h of the probes; above the noise of the relaxed RVE stress (h C >> the "
                       "unbalanced-force tolerance times the pressure)");
+    prm.declare_entry("skip quiet points", "false", Bool(),
+                      "true: a trial whose strain increment keeps the RVE's contact network elastic (no contact "
+                      "within the margin of its Coulomb limit or of opening, no gap closing, by the network's linear "
+                      "response) is answered by that network, sigma_c + C : d eps, with its tangent and no DEM run; "
+                      "the RVE runs once to the converged strain at the end of the step (history.csv: quiet_answers, "
+                      "and quiet_violations where that run's stress differs by more than the quiet point tolerance)");
+    prm.declare_entry("quiet point margin", "0.1", Double(0, 1),
+                      "m of 'skip quiet points': every contact keeps f_n >= m f_n0 and |f_t| <= (1 - m) mu f_n, every "
+                      "gap m of itself");
+    prm.declare_entry("quiet point tolerance", "0.01", Double(0),
+                      "a quiet answer whose stress differs from the DEM run's at the end of the step by more than this "
+                      "(relative, Frobenius norm) is counted in quiet_violations");
     prm.declare_entry("tangent eigenvalue floor", "0.02", Double(0, 1),
                       "raise the eigenvalues of the symmetric part of each FD tangent to at least this fraction of "
                       "its largest one (0: off). Past the peak the probed tangent is near singular and noisy and "
@@ -249,6 +262,9 @@ namespace fe2dem::coupling
     pool.probe_size = prm.get_double("probe size");
     pool.rebalance_every = prm.get_integer("rebalance every");
     pool.tangent_floor   = prm.get_double("tangent eigenvalue floor");
+    pool.skip_quiet_points = prm.get_bool("skip quiet points");
+    pool.quiet_margin      = prm.get_double("quiet point margin");
+    pool.quiet_tolerance   = prm.get_double("quiet point tolerance");
     base::require(r_max >= r_min && r_min > 0, "Material/DEM RVE/maximum radius", r_max, ">= the minimum radius > 0");
     base::require(preparation_pressure > 0, "Material/DEM RVE/preparation pressure", preparation_pressure, "> 0 Pa");
     base::require(pool.probe_size > 0 && pool.probe_size < 0.01, "Material/DEM RVE/probe size", pool.probe_size, "in (0, 0.01)");

@@ -381,15 +381,17 @@ namespace fe2dem::micro
         const Vec<dim> dl = dE * c.l + displacement(c.j) - displacement(c.i);
         const Vec<dim> n  = c.l.normalized();
         const double   fn = c.fn - c.kn * n.dot(dl); // d f_n = k_n d(overlap) = -k_n n . dl
-        if (fn < margin * c.fn)
-          return describe("a contact opens", k, fn, margin * c.fn);
+        if (fn < margin * std::abs(fn - c.fn))
+          return describe("a contact opens: f_n", k, fn, margin * std::abs(fn - c.fn));
         if (c.kt > 0.0)
           {
             const auto [A_l, A_w, A_s] = sticking_jacobian<dim>(c.l, c.h, c.kt);
             const auto th_i = rotation(c.i), th_j = rotation(c.j);
             const Vec<dim> h = c.h + A_l * dl + A_w * (c.a_i * th_i + c.a_j * th_j) + A_s * (0.5 * (th_i + th_j));
-            if (h.norm() > (1.0 - margin) * network.friction * fn)
-              return describe("a contact reaches its Coulomb limit", k, h.norm(), (1.0 - margin) * network.friction * fn);
+            // the Coulomb function phi = |h| - mu f_n (<= 0 sticking) after the increment
+            const double phi0 = c.h.norm() - network.friction * c.fn, phi = h.norm() - network.friction * fn;
+            if (phi > -margin * std::abs(phi - phi0))
+              return describe("a contact reaches its Coulomb limit: |f_t| - mu f_n", k, phi, -margin * std::abs(phi - phi0));
           }
       }
     double largest_u = 0.0;
@@ -405,8 +407,8 @@ namespace fe2dem::micro
         const auto    &g  = network.gaps[k];
         const Vec<dim> dl = dE * g.l + displacement(g.j) - displacement(g.i);
         const double   gap = g.gap + g.l.normalized().dot(dl);
-        if (gap < margin * g.gap)
-          return describe("a gap closes", k, gap, margin * g.gap);
+        if (gap < margin * std::abs(gap - g.gap))
+          return describe("a gap closes", k, gap, margin * std::abs(gap - g.gap));
       }
     return {};
   }

@@ -554,6 +554,89 @@ TEST(PointPool, RelaxedStrategyWithFiniteStrainGivesTheProbedFirstPiolaTangent)
               worst / largest, spin / largest);
 }
 
+TEST(PointPool, AQuietPointIsAnsweredByItsNetworkAndRunOnceAtCommit)
+{
+  // A packing at rest (mu = 0.5, no contact near its limit) and a 1e-6 trial: with skip quiet points the
+  // pool answers the network's sigma_c + C : d eps and its tangent, runs no DEM and no probe; at commit the
+  // point runs once, and its state is the one the pool without the skip committed, to the bit. A 1e-2
+  // shear is not quiet. A tolerance below the linearization's error counts the commit as a violation.
+  using Law    = fe2dem::micro::LinearSpringDashpot;
+  auto packing = fe2dem::micro::testing::dense_packing<2>(60, 1e5, 0.5, 7);
+  fe2dem::micro::relax(packing, 1e-10, 400000); // at rest: what the network linearizes about
+  packing.zero_velocities();
+  fe2dem::micro::RveParameters rp;
+  rp.loading_steps = 200, rp.unbalanced_tolerance = 1e-10, rp.kinetic_ratio_tolerance = 1e-16;
+  rp.max_relaxation_steps = 400000;
+  const fe2dem::micro::Rve<2, Law> rve(packing, rp);
+  auto make_pool = [&](bool skip, double tolerance) {
+    PoolParameters p;
+    p.strategy          = TangentStrategy::modified_newton;
+    p.skip_quiet_points = skip;
+    p.quiet_tolerance   = tolerance;
+    auto pool = std::make_unique<PointPool<2, DemPoint<2, Law>>>(
+      MPI_COMM_WORLD, [&](const MaterialPointId &) { return DemPoint<2, Law>(rve); }, p, "dem rve (pool)");
+    pool->setup(local_ids(1));
+    return pool;
+  };
+  auto statistics = [](PointPool<2, DemPoint<2, Law>> &pool) {
+    std::map<std::string, double> s;
+    for (const auto &[name, value] : pool.step_statistics())
+      s[name] = value;
+    return s;
+  };
+  auto quiet = make_pool(true, 1e-2), plain = make_pool(false, 1e-2), strict = make_pool(true, 1e-12);
+  const auto ids = local_ids(1);
+  const Tensor2<2> small{-1e-6, 2e-7, 2e-7, 3e-7};
+  std::vector<MaterialRequest<2>> requests{{ids[0], small}};
+  std::vector<MaterialResponse<2>> rq, rp_, rs;
+  quiet->evaluate(requests, true, rq);
+  plain->evaluate(requests, true, rp_);
+  strict->evaluate(requests, false, rs);
+  ASSERT_EQ(rq[0].status, MaterialStatus::converged) << rq[0].message;
+  auto s = statistics(*quiet);
+  EXPECT_EQ(s.at("quiet_answers"), n_ranks());
+  EXPECT_EQ(s.at("point_evaluations"), 0.0);
+  EXPECT_EQ(s.at("tangent_probes"), 0.0);
+  EXPECT_EQ(s.at("work"), 0.0);
+  const auto committed = rve.committed().stress();
+  double increment = 0, difference = 0;
+  for (int a = 0; a < 2; ++a)
+    for (int b = 0; b < 2; ++b)
+      increment += std::pow(rp_[0].stress[a * 2 + b] - committed(a, b), 2),
+        difference += std::pow(rq[0].stress[a * 2 + b] - rp_[0].stress[a * 2 + b], 2);
+  std::printf("quiet answer against the DEM's: %.3g of the stress increment\n", std::sqrt(difference / increment));
+  EXPECT_LT(std::sqrt(difference), 1e-4 * std::sqrt(increment));
+  // the tangent: the sticking network's (no sliding here), the probed one's within the probe's nonlinearity
+  double largest = 0, tangent_difference = 0;
+  for (std::size_t k = 0; k < rq[0].tangent.size(); ++k)
+    largest = std::max(largest, std::abs(rp_[0].tangent[k])),
+    tangent_difference = std::max(tangent_difference, std::abs(rq[0].tangent[k] - rp_[0].tangent[k]));
+  EXPECT_LT(tangent_difference, 0.2 * largest);
+  statistics(*plain);
+  statistics(*strict);
+  quiet->commit(), plain->commit(), strict->commit();
+  s = statistics(*quiet);
+  EXPECT_EQ(s.at("point_evaluations"), n_ranks()); // the deferred run
+  EXPECT_GT(s.at("work"), 0.0);
+  EXPECT_EQ(s.at("quiet_violations"), 0.0);
+  EXPECT_EQ(statistics(*strict).at("quiet_violations"), n_ranks());
+  // the committed states agree to the bit: the committed strain answers the committed stress, and the
+  // point was quiet, so its tangent there is the network's, without probes
+  std::vector<MaterialRequest<2>> at_committed{{ids[0], small}};
+  quiet->evaluate(at_committed, true, rq);
+  plain->evaluate(at_committed, false, rp_);
+  for (int k = 0; k < 4; ++k)
+    EXPECT_EQ(rq[0].stress[k], rp_[0].stress[k]) << k;
+  EXPECT_EQ(statistics(*quiet).at("tangent_probes"), 0.0);
+  // a large shear slides and opens contacts: the DEM runs
+  const Tensor2<2> shear{0, 1e-2, 1e-2, 0};
+  std::vector<MaterialRequest<2>> large{{ids[0], shear}};
+  quiet->evaluate(large, false, rq);
+  s = statistics(*quiet);
+  EXPECT_EQ(s.at("quiet_answers"), 0.0);
+  EXPECT_EQ(s.at("point_evaluations"), n_ranks());
+}
+
 int main(int argc, char **argv)
 {
   MPI_Init(&argc, &argv);

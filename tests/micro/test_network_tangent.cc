@@ -232,7 +232,7 @@ TEST(ElasticNetwork, ASlidingLatticeUnloadsElasticallyAndSlidesOnLoading)
   step(0, 0)        = -1e-6;
   const std::string loading = elastic_violation<2>(network, Mat<2>(step * F.inverse()), 0.1);
   EXPECT_NE(loading.find("Coulomb"), std::string::npos) << loading;
-  step(0, 0) = 3e-5; // unloading, by enough to bring every contact inside (1 - m) of its limit
+  step(0, 0) = 1e-6; // unloading: the contacts at their limit move inside it
   const Mat<2> dE = step * F.inverse();
   EXPECT_EQ(elastic_violation<2>(network, dE, 0.1), "");
   const Mat<2> sigma0 = rve.committed().stress();

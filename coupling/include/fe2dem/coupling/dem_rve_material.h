@@ -6,6 +6,7 @@
 #include <fe2dem/coupling/material.h>
 #include <fe2dem/coupling/point_pool.h>
 #include <fe2dem/micro/contact_laws.h>
+#include <fe2dem/micro/network_tangent.h>
 #include <fe2dem/micro/rve.h>
 
 #include <memory>
@@ -63,6 +64,12 @@ namespace fe2dem::coupling
     /// network cannot give one (no contacts, rolling resistance, a singular network).
     std::optional<Tensor4<dim>> relaxed_tangent() const;
 
+    /// The answer of the committed state's elastic contact network (micro/network_tangent.h) to the
+    /// strain, and its tangent, where the increment keeps that network elastic with the margin (issue 25,
+    /// 3: a quiet point); none otherwise, or where the network has none (rolling resistance, no contacts).
+    std::optional<std::pair<PointAnswer<dim>, Tensor4<dim>>> quiet_answer(const Tensor2<dim> &strain,
+                                                                          double margin) const;
+
     /// p, q, Z, Z_m, packing fraction, fabric anisotropy, sliding fraction, DEM steps of the last
     /// committed answer, boundary work per volume since the preparation.
     static std::vector<std::string> diagnostic_names();
@@ -89,6 +96,8 @@ namespace fe2dem::coupling
     micro::IntegrationParameters setup_integration_;
     double               trial_steps_ = 0, committed_steps_ = 0;
     bool                 finite_strain_ = false;
+    /// the committed state's elastic network, built at the first quiet_answer after a commit
+    mutable std::shared_ptr<const micro::ElasticNetwork<dim>> network_;
   };
 
   /// Loads the DEM state of the bytes DemPoint::save wrote (one point of a checkpoint) into `system`,

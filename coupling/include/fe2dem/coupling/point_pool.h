@@ -64,6 +64,18 @@ namespace fe2dem::coupling
     : std::true_type
   {};
 
+  /// A Point that can answer a strain from a linear model of its committed state where that is exact
+  /// enough: std::optional<std::pair<PointAnswer<dim>, Tensor4<dim>>> quiet_answer(strain, margin) (the
+  /// DEM RVE's elastic contact network, issue 25, 3).
+  template <class Point, class = void>
+  struct has_quiet_answer : std::false_type
+  {};
+  template <class Point>
+  struct has_quiet_answer<Point, std::void_t<decltype(std::declval<const Point &>().quiet_answer(
+                                   std::declval<decltype(std::declval<const Point &>().committed_answer().stress)>(), 0.1))>>
+    : std::true_type
+  {};
+
   /// A Point with a finite-strain form: void set_kinematics(Kinematics), after which apply and probe take
   /// H = F - I and answer P (coupling/material.h).
   template <class Point, class = void>
@@ -82,6 +94,13 @@ namespace fe2dem::coupling
     std::string      work_name  = "work"; ///< column name of PointAnswer::work in the statistics
     unsigned int     rebalance_every = 0; ///< reassign points by measured cost every N commits (0: never)
     double           tangent_floor   = 0; ///< FD tangent eigenvalues raised to this fraction of the largest (0: off)
+    /// Quiet points (issue 25, 3): a trial whose increment keeps the point's linear model valid (the DEM
+    /// RVE: its contact network elastic with this margin) is answered by that model, and the point runs
+    /// once, at commit, to the converged strain; an answer off that run's by more than quiet_tolerance
+    /// (relative) is counted as a violation.
+    bool             skip_quiet_points = false;
+    double           quiet_margin      = 0.1;
+    double           quiet_tolerance   = 1e-2;
   };
 
 
@@ -230,6 +249,13 @@ namespace fe2dem::coupling
           const bool unchanged = !e.has_trial && e.tangent_strain == e.committed_strain;
           if (e.has_trial)
             {
+              const bool quiet = e.quiet;
+              if (quiet)
+                run_quiet_trial(e);
+              e.was_quiet = quiet;
+            }
+          if (e.has_trial)
+            {
               e.point.commit();
               e.committed_strain = e.trial_strain;
               e.committed_answer = e.trial_answer;
@@ -342,6 +368,7 @@ namespace fe2dem::coupling
           if (e.has_trial)
             e.point.rollback();
           e.has_trial     = false;
+          e.quiet         = false;
           e.tangent_valid = false;
         }
     }
@@ -385,10 +412,11 @@ namespace fe2dem::coupling
       double sum[2], max[4];
       MPI_Allreduce(local, sum, 2, MPI_DOUBLE, MPI_SUM, comm_);
       MPI_Allreduce(local, max, 4, MPI_DOUBLE, MPI_MAX, comm_);
-      double counts_local[8] = {stats_.evaluations, stats_.probes,   stats_.not_converged, stats_.one_sided,
-                                stats_.migrated,    stats_.raised,   stats_.relaxed,       stats_.relaxed_fallbacks};
-      double counts[8];
-      MPI_Allreduce(counts_local, counts, 8, MPI_DOUBLE, MPI_SUM, comm_);
+      double counts_local[10] = {stats_.evaluations, stats_.probes,   stats_.not_converged, stats_.one_sided,
+                                 stats_.migrated,    stats_.raised,   stats_.relaxed,       stats_.relaxed_fallbacks,
+                                 stats_.quiet,       stats_.quiet_violations};
+      double counts[10];
+      MPI_Allreduce(counts_local, counts, 10, MPI_DOUBLE, MPI_SUM, comm_);
       stats_ = Statistics{};
       const double mean_seconds = sum[1] / n_ranks_;
       return {{parameters_.work_name, sum[0]},
@@ -399,6 +427,8 @@ namespace fe2dem::coupling
               {"raised_tangents", counts[5]},
               {"relaxed_tangents", counts[6]},
               {"relaxed_tangent_fallbacks", counts[7]},
+              {"quiet_answers", counts[8]},
+              {"quiet_violations", counts[9]},
               {"migrated_points", counts[4]},
               {"point_seconds_total", sum[1]},
               {"point_seconds_slowest_rank", max[1]},
@@ -493,12 +523,16 @@ namespace fe2dem::coupling
       double           seconds = 0; ///< measured seconds of this point since the last rebalance
       double           cpu_seconds = 0; ///< its CPU time in the same time
       double           cost    = 0; ///< smoothed own cost per rebalance interval (0: none yet)
+      bool             quiet = false;     ///< the trial answer is the point's linear model's
+      bool             was_quiet = false; ///< the last committed step's was
+      Tensor4<dim>     quiet_tangent{};
     };
     struct Statistics : ProbeStatistics // work: of the evaluations and the probes
     {
       double seconds = 0, evaluations = 0, not_converged = 0;
       double migrated = 0; ///< points sent to another rank by rebalance()
       double relaxed = 0, relaxed_fallbacks = 0; ///< relaxed tangents given, and probed instead (none there)
+      double quiet = 0, quiet_violations = 0; ///< trials answered quietly, commits whose DEM answer differed
     };
 
     /// A new point with the pool's kinematics.
@@ -522,6 +556,7 @@ namespace fe2dem::coupling
       r.tangent_strain   = e.tangent_strain;
       r.tangent          = e.tangent;
       r.cost             = e.cost;
+      r.quiet            = e.was_quiet;
       r.point_bytes      = e.point.save();
       return encode_point_state<dim>(r);
     }
@@ -539,6 +574,32 @@ namespace fe2dem::coupling
       e.tangent_strain          = r.tangent_strain;
       e.tangent                 = r.tangent;
       e.cost                    = r.cost;
+      e.was_quiet               = r.quiet;
+    }
+
+    /// The DEM run a quiet trial deferred: the state moves to the converged strain (the answer the
+    /// solver used was the model's; one farther from this run's than quiet_tolerance is counted).
+    void run_quiet_trial(Entry &e)
+    {
+      const auto   start = std::chrono::steady_clock::now();
+      const double cpu   = thread_cpu_seconds();
+      const auto   a     = e.point.apply(e.trial_strain);
+      stats_.work += a.work;
+      ++stats_.evaluations;
+      if (a.status == MaterialStatus::failed)
+        throw base::SimulationError("material point (" + point_name(e.id) + "): the run of its quiet trial to the "
+                                    "converged strain failed: " + a.message);
+      double difference = 0, size = 0;
+      for (std::size_t k = 0; k < a.stress.size(); ++k)
+        difference += (a.stress[k] - e.trial_answer.stress[k]) * (a.stress[k] - e.trial_answer.stress[k]),
+          size += a.stress[k] * a.stress[k];
+      if (!(difference <= parameters_.quiet_tolerance * parameters_.quiet_tolerance * size))
+        ++stats_.quiet_violations;
+      e.trial_answer = a;
+      e.quiet        = false;
+      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      e.seconds += seconds, e.cpu_seconds += thread_cpu_seconds() - cpu;
+      stats_.seconds += seconds, work_seconds_ += seconds;
     }
 
     /// CPU time of the calling thread (POSIX CLOCK_THREAD_CPUTIME_ID): what a point costs whether or
@@ -589,17 +650,31 @@ namespace fe2dem::coupling
           if (e.has_trial)
             e.point.rollback();
           e.has_trial   = false;
+          e.quiet       = false;
           e.trial_answer = e.committed_answer;
         }
       else if (!(e.has_trial && request.strain == e.trial_strain)) // the same trial again: its answer
         {
-          e.trial_answer = e.point.apply(request.strain);
+          e.quiet = false;
+          if constexpr (has_quiet_answer<Point>::value)
+            if (parameters_.skip_quiet_points)
+              if (auto q = e.point.quiet_answer(request.strain, parameters_.quiet_margin))
+                {
+                  e.trial_answer  = q->first;
+                  e.quiet_tangent = q->second;
+                  e.quiet         = true;
+                  ++stats_.quiet;
+                }
+          if (!e.quiet)
+            {
+              e.trial_answer = e.point.apply(request.strain);
+              stats_.work += e.trial_answer.work;
+              ++stats_.evaluations;
+              if (nan_at_evaluation_ == stats_.evaluations) // the test hook, once: this answer's stress is NaN
+                e.trial_answer.stress[0] = std::numeric_limits<double>::quiet_NaN(), nan_at_evaluation_ = 0;
+            }
           e.trial_strain = request.strain;
           e.has_trial    = true;
-          stats_.work += e.trial_answer.work;
-          ++stats_.evaluations;
-          if (nan_at_evaluation_ == stats_.evaluations) // the test hook, once: this answer's stress is NaN
-            e.trial_answer.stress[0] = std::numeric_limits<double>::quiet_NaN(), nan_at_evaluation_ = 0;
         }
       const PointAnswer<dim> &a = e.trial_answer;
       w.stress                  = a.stress;
@@ -609,10 +684,21 @@ namespace fe2dem::coupling
         ++stats_.not_converged;
       const bool wants_tangent = request.need_tangent != TangentRequest::none;
       bool answered = false;
-      if (wants_tangent && a.status != MaterialStatus::failed && parameters_.strategy == TangentStrategy::affine)
+      if constexpr (has_quiet_answer<Point>::value)
+        if (wants_tangent && parameters_.skip_quiet_points)
+          {
+            // a quiet trial: its model's tangent; the step's start of a point that was quiet: the model's
+            // at zero increment, no probes (quiet points mostly stay quiet: unloading past a peak)
+            if (e.quiet)
+              w.tangent = e.quiet_tangent, answered = true;
+            else if (e.was_quiet && !e.has_trial)
+              if (auto q = e.point.quiet_answer(request.strain, parameters_.quiet_margin))
+                w.tangent = q->second, answered = true;
+          }
+      if (!answered && wants_tangent && a.status != MaterialStatus::failed && parameters_.strategy == TangentStrategy::affine)
         w.tangent = e.point.affine_tangent(), answered = true;
       if constexpr (has_relaxed_tangent<Point>::value)
-        if (wants_tangent && a.status != MaterialStatus::failed && parameters_.strategy == TangentStrategy::relaxed)
+        if (!answered && wants_tangent && a.status != MaterialStatus::failed && parameters_.strategy == TangentStrategy::relaxed)
           {
             if (const auto relaxed = e.point.relaxed_tangent())
               {

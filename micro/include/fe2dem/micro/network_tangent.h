@@ -77,9 +77,11 @@ namespace fe2dem::micro
   ElasticNetwork<dim> elastic_network(DemSystem<dim, Law> &system);
 
   /// Whether the increment dE (the cell's displacement gradient in the current configuration) keeps the
-  /// network elastic with a margin m in (0, 1): every contact keeps f_n >= m f_n0 and stays inside
-  /// (1 - m) of its Coulomb limit, every gap keeps m of itself, no pair beyond the Verlet skin can close
-  /// (2 |u|_max + |dE| (2 r_max + skin) below the skin), by the network's linear response. Empty
+  /// network elastic, by its linear response, with a margin m in (0, 1) of each quantity's own predicted
+  /// change (the linearization's error is of higher order in it): every contact keeps f_n >= m |d f_n|
+  /// and phi = |f_t| - mu f_n <= -m |d phi| (a contact at its limit that unloads sticks), every gap
+  /// g >= m |d g|, and no pair beyond the Verlet skin can close (2 |u|_max + |dE| (2 r_max + skin) below
+  /// the skin). Empty
   /// when it does; else what breaks it, named.
   template <int dim>
   std::string elastic_violation(const ElasticNetwork<dim> &network, const Mat<dim> &dE, double margin);
