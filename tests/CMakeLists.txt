@@ -49,6 +49,8 @@ add_test(NAME fe2.end-to-end
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/fe2dem_fe2.sh $<TARGET_FILE:fe2dem> $<TARGET_FILE:fe2dem-rve> ${MPIEXEC_EXECUTABLE})
 add_test(NAME fe2.finite-strain
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/fe2dem_finite_strain.sh $<TARGET_FILE:fe2dem> $<TARGET_FILE:fe2dem-rve> ${MPIEXEC_EXECUTABLE})
+add_test(NAME fe2.quiet-points
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/fe2dem_quiet_points.sh $<TARGET_FILE:fe2dem> ${MPIEXEC_EXECUTABLE})
 add_test(NAME fe2.restart
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/fe2dem_restart.sh $<TARGET_FILE:fe2dem> ${MPIEXEC_EXECUTABLE} ${CMAKE_SOURCE_DIR}/prm)
 add_test(NAME bench.fe2-front-quick
