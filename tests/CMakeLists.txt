@@ -51,6 +51,9 @@ add_test(NAME fe2.finite-strain
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/fe2dem_finite_strain.sh $<TARGET_FILE:fe2dem> $<TARGET_FILE:fe2dem-rve> ${MPIEXEC_EXECUTABLE})
 add_test(NAME fe2.quiet-points
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/fe2dem_quiet_points.sh $<TARGET_FILE:fe2dem> ${MPIEXEC_EXECUTABLE})
+add_test(NAME macro.softening-mesh-dependence
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/fe2dem_softening.sh $<TARGET_FILE:fe2dem> ${MPIEXEC_EXECUTABLE}
+                 ${CMAKE_SOURCE_DIR}/prm ${CMAKE_SOURCE_DIR}/scripts)
 add_test(NAME fe2.restart
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/fe2dem_restart.sh $<TARGET_FILE:fe2dem> ${MPIEXEC_EXECUTABLE} ${CMAKE_SOURCE_DIR}/prm)
 add_test(NAME bench.fe2-front-quick

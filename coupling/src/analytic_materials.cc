@@ -159,7 +159,13 @@ namespace fe2dem::coupling
     require(youngs_modulus > 0, "Young's modulus", youngs_modulus, "> 0");
     require(poisson_ratio > -1 && poisson_ratio < 0.5, "Poisson's ratio", poisson_ratio, "in (-1, 0.5)");
     require(yield_stress > 0, "yield stress", yield_stress, "> 0");
-    require(hardening_modulus >= 0, "hardening modulus", hardening_modulus, ">= 0");
+    // g(dgamma) = |s_trial| - 2 mu dgamma - sqrt(2/3) K(alpha + sqrt(2/3) dgamma) falls with dgamma only
+    // while 2 mu + 2 H / 3 > 0: beyond, the return map has no unique solution (a snap-back at the point)
+    const double shear_modulus = youngs_modulus / (2 * (1 + poisson_ratio));
+    require(hardening_modulus > -3 * shear_modulus, "hardening modulus", hardening_modulus,
+            "> -3 x the shear modulus (" + std::to_string(-3 * shear_modulus) + " Pa)");
+    require(residual_yield_stress >= 0 && residual_yield_stress <= yield_stress, "residual yield stress",
+            residual_yield_stress, "in [0, yield stress]");
   }
 
   template <int dim>
@@ -176,22 +182,34 @@ namespace fe2dem::coupling
                                                                       Eigen::Matrix3d &stress, Tensor4<3> *tangent) const
   {
     // Simo & Hughes (1998) Box 3.2: elastic predictor, radial return onto f = |s| - sqrt(2/3) K(alpha),
-    // K(alpha) = sigma_y + H alpha.
-    const double          mu = shear_, kappa = bulk_, H = parameters_.hardening_modulus;
+    // K(alpha) = max(sigma_y + H alpha, residual): K is piecewise linear, so the return is on the branch
+    // that holds at the end of the step (g(dgamma) falls monotonically: validate()).
+    const double          mu = shear_, kappa = bulk_;
+    const double          sigma_y = parameters_.yield_stress, residual = parameters_.residual_yield_stress;
     const double          volumetric = strain.trace();
     const Eigen::Matrix3d dev_strain = strain - volumetric / 3 * Eigen::Matrix3d::Identity();
     const Eigen::Matrix3d s_trial    = 2 * mu * (dev_strain - committed.plastic_strain);
     const double          norm_trial = s_trial.norm();
-    const double          f_trial =
-      norm_trial - std::sqrt(2.0 / 3.0) * (parameters_.yield_stress + H * committed.equivalent_plastic_strain);
+    auto yield = [&](double alpha) { return std::max(sigma_y + parameters_.hardening_modulus * alpha, residual); };
+    const double f_trial = norm_trial - std::sqrt(2.0 / 3.0) * yield(committed.equivalent_plastic_strain);
 
     State           next     = committed;
     double          dgamma   = 0;
+    double          H        = parameters_.hardening_modulus; // the slope of K where the step ends
     Eigen::Matrix3d n        = Eigen::Matrix3d::Zero();
     Eigen::Matrix3d s        = s_trial;
     if (f_trial > 0)
       {
+        const double alpha = committed.equivalent_plastic_strain;
+        if (H < 0 && sigma_y + H * alpha <= residual) // on the residual plateau already
+          H = 0;
         dgamma = f_trial / (2 * mu + 2 * H / 3);
+        if (H < 0 && sigma_y + H * (alpha + std::sqrt(2.0 / 3.0) * dgamma) < residual)
+          {
+            // the softening ends inside the step: the root is on the plateau, K = residual
+            H      = 0;
+            dgamma = (norm_trial - std::sqrt(2.0 / 3.0) * residual) / (2 * mu);
+          }
         n      = s_trial / norm_trial;
         s      = s_trial - 2 * mu * dgamma * n;
         next.plastic_strain += dgamma * n;

@@ -38,7 +38,8 @@ namespace fe2dem::coupling
     std::unique_ptr<MaterialEvaluator<dim>> create_von_mises(const MaterialParameters &m, MPI_Comm, PointStates)
     {
       return std::make_unique<VonMisesMaterial<dim>>(
-        VonMisesParameters{m.youngs_modulus, m.poisson_ratio, m.yield_stress, m.hardening_modulus});
+        VonMisesParameters{m.youngs_modulus, m.poisson_ratio, m.yield_stress, m.hardening_modulus,
+                           m.residual_yield_stress});
     }
     template <int dim>
     std::unique_ptr<MaterialEvaluator<dim>> create_dem_rve(const MaterialParameters &m, MPI_Comm comm, PointStates states)
@@ -88,7 +89,10 @@ namespace fe2dem::coupling
                       "zz, yz, xz, xy (6 x 6); 2D plane strain: xx, yy, xy (3 x 3); engineering shear strains.");
     prm.declare_entry("yield stress", "1e6", Double(), "initial uniaxial yield stress [Pa] (von mises)");
     prm.declare_entry("hardening modulus", "0", Double(),
-                      "linear isotropic hardening H [Pa]: yield stress = initial + H * equivalent plastic strain");
+                      "linear isotropic hardening H [Pa]: yield stress = initial + H * equivalent plastic strain; "
+                      "H < 0 (above -3 shear modulus): linear softening down to the residual yield stress");
+    prm.declare_entry("residual yield stress", "0", Double(),
+                      "von mises with H < 0: the yield stress softens to this and stays [Pa]");
     prm.enter_subsection("DEM RVE");
     DemRveParameters::declare(prm);
     prm.leave_subsection();
@@ -104,6 +108,7 @@ namespace fe2dem::coupling
     stiffness_matrix  = prm.get("stiffness matrix");
     yield_stress      = prm.get_double("yield stress");
     hardening_modulus = prm.get_double("hardening modulus");
+    residual_yield_stress = prm.get_double("residual yield stress");
     prm.enter_subsection("DEM RVE");
     if (model == "dem rve")
       dem.parse(prm);

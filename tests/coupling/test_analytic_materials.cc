@@ -199,7 +199,60 @@ TEST_F(VonMises, RollbackForgetsTheTrialAndCommitKeepsIt)
 TEST_F(VonMises, RejectsBadParameters)
 {
   EXPECT_THROW(VonMisesMaterial<3>(VonMisesParameters{200e9, 0.3, -1, 0}), fe2dem::base::InputError);
-  EXPECT_THROW(VonMisesMaterial<3>(VonMisesParameters{200e9, 0.3, 1e6, -1}), fe2dem::base::InputError);
+  EXPECT_THROW(VonMisesMaterial<3>(VonMisesParameters{200e9, 0.3, 1e6, -1e12}), fe2dem::base::InputError);
+}
+
+TEST(VonMisesSoftening, TheYieldStressSoftensLinearlyToTheResidualWithTheAlgorithmicTangent)
+{
+  // Linear softening (issue 26's analytic softening material): in simple shear, committed step by step,
+  // q = sqrt(3/2)|s| follows K(alpha) = max(sigma_y + H alpha, residual) once yielded, falls, and ends on
+  // the residual; the algorithmic tangent (Simo & Hughes 1998, eq. 3.3.10 with the slope of the branch
+  // the step ends on) equals central differences on the softening branch and on the plateau.
+  const VonMisesParameters p{200e9, 0.3, 250e6, -2e10, 100e6};
+  VonMisesMaterial<3>      m(p);
+  m.setup({MaterialPointId{1, 0}});
+  std::vector<MaterialResponse<3>> r;
+  std::vector<double>              d;
+  double                           previous_q = 0, peak = 0;
+  bool                             fell = false;
+  Tensor2<3>                       at_softening{}, at_plateau{};
+  for (int k = 1; k <= 40; ++k)
+    {
+      const double gamma = 5e-4 * k;
+      const auto   e     = symmetric_strain<3>({0, 0, 0, 0.5 * gamma, 0, 0});
+      m.evaluate({{MaterialPointId{1, 0}, e}}, false, r);
+      m.commit();
+      m.diagnostics({MaterialPointId{1, 0}}, d);
+      const double alpha = d[0], q = d[1];
+      if (alpha > 0)
+        EXPECT_NEAR(q, std::max(p.yield_stress + p.hardening_modulus * alpha, p.residual_yield_stress), 1e-9 * p.yield_stress) << k;
+      fell = fell || q < previous_q - 1e3;
+      peak = std::max(peak, q);
+      previous_q = q;
+      if (alpha > 1e-3 && alpha < 5e-3)
+        at_softening = e;
+      if (alpha > 1e-2)
+        at_plateau = e;
+    }
+  EXPECT_TRUE(fell);
+  EXPECT_LE(peak, p.yield_stress * (1 + 1e-12)); // never above the initial yield stress
+  EXPECT_GT(peak, 0.95 * p.yield_stress);
+  EXPECT_NEAR(previous_q, p.residual_yield_stress, 1e-9 * p.yield_stress);
+  // tangents from a committed softening state: a step that stays softening, one that reaches the plateau
+  VonMisesMaterial<3> soft(p);
+  soft.setup({MaterialPointId{1, 0}});
+  soft.evaluate({{MaterialPointId{1, 0}, at_softening}}, false, r);
+  soft.commit();
+  Tensor2<3> further = at_softening, beyond = at_plateau;
+  further[index2<3>(0, 1)] += 2e-4, further[index2<3>(1, 0)] += 2e-4;
+  further[0] += 1e-4;
+  EXPECT_LT(tangent_error<3>(soft, further, 1e-8), 1e-5);
+  beyond[0] += 1e-4;
+  EXPECT_LT(tangent_error<3>(soft, beyond, 1e-8), 1e-5);
+  // a softening steeper than -3 mu has no unique return; a residual above the yield stress is no softening
+  EXPECT_THROW(VonMisesMaterial<3>(VonMisesParameters{200e9, 0.3, 250e6, -3e11, 0}), fe2dem::base::InputError);
+  EXPECT_THROW(VonMisesMaterial<3>(VonMisesParameters{200e9, 0.3, 250e6, -2e10, 300e6}), fe2dem::base::InputError);
+  EXPECT_THROW(VonMisesMaterial<3>(VonMisesParameters{200e9, 0.3, 250e6, -2e10, -1}), fe2dem::base::InputError);
 }
 
 namespace

@@ -83,12 +83,16 @@ namespace fe2dem::coupling
     double poisson_ratio     = 0;
     double yield_stress      = 0; ///< initial uniaxial yield stress
     double hardening_modulus = 0; ///< linear isotropic hardening, d sigma_y / d (equivalent plastic strain)
+    /// With a negative hardening modulus (linear softening, > -3 shear modulus) the yield stress falls to
+    /// this and stays there (0 <= residual <= yield stress).
+    double residual_yield_stress = 0;
     void   validate() const;
   };
 
   /// Radial return with the consistent tangent: Simo & Hughes, Computational Inelasticity (1998),
-  /// Box 3.2 (return map) and eq. (3.3.9)-(3.3.10) (algorithmic tangent). The model only: its points
-  /// (VonMisesPoint) keep the states.
+  /// Box 3.2 (return map) and eq. (3.3.9)-(3.3.10) (algorithmic tangent), with the yield stress
+  /// K(alpha) = max(sigma_y + H alpha, residual) (linear softening for H < 0, issue 26). The model only:
+  /// its points (VonMisesPoint) keep the states.
   template <int dim>
   class VonMisesModel
   {

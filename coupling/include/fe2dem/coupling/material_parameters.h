@@ -24,6 +24,7 @@ namespace fe2dem::coupling
     std::string stiffness_matrix; ///< Voigt rows separated by ';' (anisotropic elastic)
     double      yield_stress      = 1e6;
     double      hardening_modulus = 0;
+    double      residual_yield_stress = 0; ///< von mises with linear softening
     DemRveParameters dem; ///< dem rve: subsection Material/DEM RVE
 
     static void declare(dealii::ParameterHandler &prm);
