@@ -83,18 +83,19 @@ def main():
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots(1, 2, figsize=(10, 4))
     x = [r["strain_increment"] for r in rows]
-    ax[0].semilogx(x, [r["quiet_fraction_loading"] for r in rows], "o-", label="loading")
-    ax[0].semilogx(x, [r["quiet_fraction_unloading"] for r in rows], "s-", label="unloading")
-    ax[0].set_xlabel("axial strain increment per step")
-    ax[0].set_ylabel("trials answered by the elastic network")
-    ax[0].legend()
-    ax[0].grid(True, which="both", alpha=0.3)
-    ax[1].semilogx(x, [r["dem_steps_ratio"] for r in rows], "o-", label="DEM steps, skip / no skip")
-    ax[1].semilogx(x, [r["stress_difference"] for r in rows], "s-", label="|stress path difference| / max |stress|")
-    ax[1].set_xlabel("axial strain increment per step")
-    ax[1].set_yscale("log")
-    ax[1].legend()
-    ax[1].grid(True, which="both", alpha=0.3)
+    panels = [([("quiet_fraction_loading", "loading"), ("quiet_fraction_unloading", "unloading")],
+               "trials answered by the elastic network", "linear"),
+              ([("dem_steps_ratio", "DEM steps, skip / no skip"),
+                ("stress_difference", "|stress path difference| / max |stress|")], None, "log")]
+    for axis, (curves, ylabel, yscale) in zip(ax, panels):
+        for (column, label), marker in zip(curves, ("o-", "s-")):
+            axis.semilogx(x, [r[column] for r in rows], marker, label=label)
+        axis.set_xlabel("axial strain increment per step")
+        if ylabel:
+            axis.set_ylabel(ylabel)
+        axis.set_yscale(yscale)
+        axis.legend()
+        axis.grid(True, which="both", alpha=0.3)
     fig.suptitle("quiet points, homogeneous_2d (100 disks, kappa = 500): load to t = 0.6, unload")
     fig.tight_layout()
     fig.savefig(a.out + ".png", dpi=110)

@@ -116,27 +116,47 @@ TEST(NetworkTangent, ARandomPackingWithoutSlidingGivesTheProbedTangent3D)
   EXPECT_GT(locked, 0.1);
 }
 
+namespace
+{
+  RveParameters tight_rve()
+  {
+    RveParameters rp;
+    rp.loading_steps = 200, rp.unbalanced_tolerance = 1e-10, rp.kinetic_ratio_tolerance = 1e-16;
+    rp.max_relaxation_steps = 400000;
+    return rp;
+  }
+
+  /// The pre-stressed hexagonal lattice (k_n = 1e6, k_t = 0.5e6 N/m, mu = 0.02) as an RVE, compressed by
+  /// 2e-4 along x and committed there: its 60 and 120 degree contacts at their Coulomb limit.
+  Rve<2, LinearSpringDashpot> compressed_sliding_lattice()
+  {
+    const double r = 1e-3, L = 2 * r * (1 - 1e-3), t = 2e-3;
+    const auto   p = hexagonal_8(r, L);
+    LinearSpringDashpot::Parameters law;
+    law.kn = 1e6, law.kt = 0.5e6, law.friction = 0.02;
+    DemSystem<2, LinearSpringDashpot> lattice(p.cell, p.x, p.radius, law, integration(1e-6, t));
+    Rve<2, LinearSpringDashpot>       rve(lattice, tight_rve());
+    Mat<2>                            strain = Mat<2>::Zero();
+    strain(0, 0)                             = -2e-4;
+    const auto loaded                        = rve.apply_strain(strain);
+    EXPECT_EQ(loaded.status, RveStatus::converged) << loaded.message;
+    rve.commit();
+    return rve;
+  }
+} // namespace
+
 TEST(NetworkTangent, ASlidingLatticeGivesTheForwardProbeOfItsLoadingDirection)
 {
   // The pre-stressed hexagonal lattice compressed along x with little friction: its 60 and 120 degree
   // contacts reach the Coulomb limit and slide (the torques of a disk's contacts still cancel, so it
   // moves affinely). A further compression keeps them sliding: the Coulomb-consistent tangent is the
   // forward difference along that direction, and differs from the tangent of sticking contacts.
-  const double r = 1e-3, L = 2 * r * (1 - 1e-3), kn = 1e6, kt = 0.5e6, t = 2e-3;
-  const auto   p = hexagonal_8(r, L);
-  LinearSpringDashpot::Parameters law;
-  law.kn = kn, law.kt = kt, law.friction = 0.02;
-  DemSystem<2, LinearSpringDashpot> lattice(p.cell, p.x, p.radius, law, integration(1e-6, t));
-  RveParameters rp;
-  rp.loading_steps = 200, rp.unbalanced_tolerance = 1e-10, rp.kinetic_ratio_tolerance = 1e-16;
-  rp.max_relaxation_steps = 400000;
-  Rve<2, LinearSpringDashpot> rve(lattice, rp);
-  Mat<2> strain = Mat<2>::Zero();
-  strain(0, 0)  = -2e-4;
-  const auto loaded = rve.apply_strain(strain);
-  ASSERT_EQ(loaded.status, RveStatus::converged) << loaded.message << " unbalanced " << loaded.diagnostics.unbalanced_force_ratio;
-  rve.commit();
+  const double r = 1e-3, L = 2 * r * (1 - 1e-3), t = 2e-3;
+  const auto   p   = hexagonal_8(r, L);
+  const auto   rve = compressed_sliding_lattice();
+  Mat<2>       strain = rve.committed_strain();
   DemSystem<2, LinearSpringDashpot> state = rve.committed();
+  auto                              law   = state.law_parameters();
   const auto nt = network_tangent(state);
   ASSERT_TRUE(nt.ok) << nt.failure;
   EXPECT_EQ(nt.n_sliding, 16u);
@@ -168,14 +188,6 @@ namespace
           for (int f = 0; f < dim; ++f)
             sigma(a, b) += network.tangent.relaxed[at<dim>(a, b, e, f)] * dE(e, f);
     return sigma;
-  }
-
-  RveParameters tight_rve()
-  {
-    RveParameters rp;
-    rp.loading_steps = 200, rp.unbalanced_tolerance = 1e-10, rp.kinetic_ratio_tolerance = 1e-16;
-    rp.max_relaxation_steps = 400000;
-    return rp;
   }
 } // namespace
 
@@ -213,16 +225,8 @@ TEST(ElasticNetwork, ASlidingLatticeUnloadsElasticallyAndSlidesOnLoading)
   // along x): compressing further slides them (not elastic); unloading a little makes them stick, and
   // the answer is the sticking network's, stiffer than the sliding one (what a quiet point past a peak
   // does).
-  const double r = 1e-3, L = 2 * r * (1 - 1e-3), t = 2e-3;
-  const auto   p = hexagonal_8(r, L);
-  LinearSpringDashpot::Parameters law;
-  law.kn = 1e6, law.kt = 0.5e6, law.friction = 0.02;
-  DemSystem<2, LinearSpringDashpot> lattice(p.cell, p.x, p.radius, law, integration(1e-6, t));
-  Rve<2, LinearSpringDashpot> rve(lattice, tight_rve());
-  Mat<2> strain = Mat<2>::Zero();
-  strain(0, 0)  = -2e-4;
-  ASSERT_EQ(rve.apply_strain(strain).status, RveStatus::converged);
-  rve.commit();
+  const auto   rve    = compressed_sliding_lattice();
+  const Mat<2> strain = rve.committed_strain();
   DemSystem<2, LinearSpringDashpot> state   = rve.committed();
   const auto                        network = elastic_network(state);
   ASSERT_TRUE(network.tangent.ok) << network.tangent.failure;
