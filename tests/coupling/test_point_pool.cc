@@ -637,6 +637,49 @@ TEST(PointPool, AQuietPointIsAnsweredByItsNetworkAndRunOnceAtCommit)
   EXPECT_EQ(s.at("point_evaluations"), n_ranks());
 }
 
+TEST(PointPool, AQuietPointWithFiniteStrainAnswersTheFirstPiolaStressOfTheDEM)
+{
+  // The same with finite strain: a trial H with a stretch, a shear and a spin of 1e-6 answered quietly
+  // is P = J sigma F^-T of the network's sigma, equal to the DEM's P to a small fraction of its change.
+  using Law    = fe2dem::micro::LinearSpringDashpot;
+  auto packing = fe2dem::micro::testing::dense_packing<2>(60, 1e5, 0.5, 7);
+  fe2dem::micro::relax(packing, 1e-10, 400000);
+  packing.zero_velocities();
+  fe2dem::micro::RveParameters rp;
+  rp.loading_steps = 200, rp.unbalanced_tolerance = 1e-10, rp.kinetic_ratio_tolerance = 1e-16;
+  rp.max_relaxation_steps = 400000;
+  const fe2dem::micro::Rve<2, Law> rve(packing, rp);
+  std::vector<std::vector<MaterialResponse<2>>> answers;
+  std::vector<double>                          quiet_answers;
+  const auto ids = local_ids(1);
+  const Tensor2<2> H{-1e-6, 3e-7, -5e-7, 2e-7};
+  for (const bool skip : {true, false})
+    {
+      PoolParameters p;
+      p.strategy          = TangentStrategy::modified_newton;
+      p.skip_quiet_points = skip;
+      PointPool<2, DemPoint<2, Law>> pool(MPI_COMM_WORLD, [&](const MaterialPointId &) { return DemPoint<2, Law>(rve); },
+                                          p, "dem rve (pool)");
+      pool.set_kinematics(Kinematics::finite_strain);
+      pool.setup(ids);
+      answers.emplace_back();
+      pool.evaluate({{ids[0], H}}, false, answers.back());
+      for (const auto &[name, value] : pool.step_statistics())
+        if (name == "quiet_answers")
+          quiet_answers.push_back(value);
+    }
+  ASSERT_EQ(quiet_answers.size(), 2u);
+  EXPECT_EQ(quiet_answers[0], n_ranks());
+  EXPECT_EQ(quiet_answers[1], 0.0);
+  const auto sigma0 = rve.committed().stress(); // P = sigma at F = I
+  double change = 0, difference = 0;
+  for (int k = 0; k < 4; ++k)
+    change += std::pow(answers[1][0].stress[k] - sigma0(k / 2, k % 2), 2),
+      difference += std::pow(answers[0][0].stress[k] - answers[1][0].stress[k], 2);
+  std::printf("finite strain: quiet P against the DEM's, %.3g of the change\n", std::sqrt(difference / change));
+  EXPECT_LT(std::sqrt(difference), 1e-4 * std::sqrt(change));
+}
+
 int main(int argc, char **argv)
 {
   MPI_Init(&argc, &argv);
