@@ -242,20 +242,20 @@ namespace fe2dem::coupling
 
     void commit() override
     {
+      std::string failure; // of a quiet point's run: said on every rank, so that none waits for another
       for (auto &e : owned_)
         {
           // Probes start from the committed state: a new one needs new probes. A point the step left
           // at its committed strain keeps its state and the tangent probed there.
           const bool unchanged = !e.has_trial && e.tangent_strain == e.committed_strain;
+          if (e.has_trial && e.quiet && failure.empty())
+            failure = run_quiet_trial(e);
+          if (!failure.empty())
+            continue;
           if (e.has_trial)
             {
-              const bool quiet = e.quiet;
-              if (quiet)
-                run_quiet_trial(e);
-              e.was_quiet = quiet;
-            }
-          if (e.has_trial)
-            {
+              e.was_quiet = e.quiet;
+              e.quiet     = false;
               e.point.commit();
               e.committed_strain = e.trial_strain;
               e.committed_answer = e.trial_answer;
@@ -263,6 +263,8 @@ namespace fe2dem::coupling
           e.has_trial     = false;
           e.tangent_valid = e.tangent_valid && unchanged;
         }
+      if (failure = detail::first_message(comm_, failure); !failure.empty())
+        throw base::SimulationError(failure);
       ++n_commits_;
       if (parameters_.rebalance_every > 0 && n_commits_ % parameters_.rebalance_every == 0)
         rebalance();
@@ -579,7 +581,8 @@ namespace fe2dem::coupling
 
     /// The DEM run a quiet trial deferred: the state moves to the converged strain (the answer the
     /// solver used was the model's; one farther from this run's than quiet_tolerance is counted).
-    void run_quiet_trial(Entry &e)
+    /// Returns why the run failed (empty: it did not).
+    std::string run_quiet_trial(Entry &e)
     {
       const auto   start = std::chrono::steady_clock::now();
       const double cpu   = thread_cpu_seconds();
@@ -587,8 +590,8 @@ namespace fe2dem::coupling
       stats_.work += a.work;
       ++stats_.evaluations;
       if (a.status == MaterialStatus::failed)
-        throw base::SimulationError("material point (" + point_name(e.id) + "): the run of its quiet trial to the "
-                                    "converged strain failed: " + a.message);
+        return "material point (" + point_name(e.id) + ") on rank " + std::to_string(rank_) +
+               ": the run of its quiet trial to the converged strain failed: " + a.message;
       double difference = 0, size = 0;
       for (std::size_t k = 0; k < a.stress.size(); ++k)
         difference += (a.stress[k] - e.trial_answer.stress[k]) * (a.stress[k] - e.trial_answer.stress[k]),
@@ -596,10 +599,10 @@ namespace fe2dem::coupling
       if (!(difference <= parameters_.quiet_tolerance * parameters_.quiet_tolerance * size))
         ++stats_.quiet_violations;
       e.trial_answer = a;
-      e.quiet        = false;
       const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       e.seconds += seconds, e.cpu_seconds += thread_cpu_seconds() - cpu;
       stats_.seconds += seconds, work_seconds_ += seconds;
+      return {};
     }
 
     /// CPU time of the calling thread (POSIX CLOCK_THREAD_CPUTIME_ID): what a point costs whether or
