@@ -82,6 +82,10 @@ namespace fe2dem::macro
     prm.declare_entry("global refinements", "0", Patterns::Integer(0, 12), "uniform refinements of the coarse mesh");
     prm.declare_entry("distortion", "0", Patterns::Double(0, 0.4),
                       "random displacement of interior vertices, a fraction of the local cell size (patch tests)");
+    prm.declare_entry("periodic directions", "", Patterns::Anything(),
+                      "box: the directions (x, y, z, comma-separated) in which the displacement is periodic, "
+                      "u(upper face) = u(lower face) (ids 0/1 for x, 2/3 for y, 4/5 for z); a shear layer is periodic "
+                      "in x. Empty: none");
     prm.leave_subsection();
   }
 
@@ -116,6 +120,18 @@ namespace fe2dem::macro
     mesh_file          = prm.get("mesh file");
     global_refinements = prm.get_integer("global refinements");
     distortion         = prm.get_double("distortion");
+    periodic_directions.clear();
+    for (const std::string &name : dealii::Utilities::split_string_list(prm.get("periodic directions")))
+      {
+        const std::string axes = dim == 2 ? "xy" : "xyz";
+        const auto        at   = axes.find(name);
+        if (name.size() != 1 || at == std::string::npos)
+          throw InputError("Geometry/periodic directions: '" + name + "' is not one of " +
+                           (dim == 2 ? "x, y" : "x, y, z"));
+        if (type != "box")
+          throw InputError("Geometry/periodic directions: only a box has the matching faces it needs (type = " + type + ")");
+        periodic_directions.push_back(static_cast<unsigned int>(at));
+      }
     if (type == "plate with hole")
       {
         require(hole_radius > 0 && hole_radius < plate_half_width, "Geometry/hole radius", hole_radius,

@@ -265,7 +265,7 @@ namespace fe2dem::macro
       QGauss<dim - 1>                           face_quadrature;
       DoFHandler<dim>                           dof_handler;
       IndexSet                                  owned, relevant;
-      AffineConstraints<double>                 hanging, constraints_hom, constraints_step;
+      AffineConstraints<double>                 hanging, constraints_hom, constraints_step; ///< hanging: of the mesh (hanging nodes, periodicity)
       TrilinosWrappers::SparseMatrix            system_matrix;
       LA                                        u_n, u, rhs, f_internal, f_reaction; ///< f_reaction = f_int - f_ext, all dofs
       LA                                        ghosted;

@@ -60,6 +60,13 @@ namespace fe2dem::macro
                                "D Gmsh mesh: " + s.str());
             }
         }
+      // periodic faces are matched on the coarse mesh, before refinement (deal.II's step-45)
+      for (const unsigned int direction : g.periodic_directions)
+        {
+          std::vector<GridTools::PeriodicFacePair<typename parallel::distributed::Triangulation<dim>::cell_iterator>> pairs;
+          GridTools::collect_periodic_faces(triangulation, 2 * direction, 2 * direction + 1, direction, pairs);
+          triangulation.add_periodicity(pairs);
+        }
       triangulation.refine_global(g.global_refinements);
       if (g.distortion > 0)
         GridTools::distort_random(g.distortion, triangulation, true, 1234u);
@@ -148,6 +155,8 @@ namespace fe2dem::macro
       hanging.clear();
       hanging.reinit(relevant);
       DoFTools::make_hanging_node_constraints(dof_handler, hanging);
+      for (const unsigned int direction : prm.geometry.periodic_directions) // u(upper) = u(lower)
+        DoFTools::make_periodicity_constraints(dof_handler, 2 * direction, 2 * direction + 1, direction, hanging);
       hanging.close();
       constraints_hom.clear();
       constraints_hom.reinit(relevant);

@@ -23,6 +23,7 @@ namespace fe2dem::macro
     std::string         mesh_file;
     unsigned int        global_refinements = 0;
     double              distortion         = 0.0;
+    std::vector<unsigned int> periodic_directions; ///< box: 0 = x (ids 0/1), 1 = y (2/3), 2 = z (4/5)
 
     static void declare(dealii::ParameterHandler &prm);
     void        parse(dealii::ParameterHandler &prm, int dim);
