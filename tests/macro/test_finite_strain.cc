@@ -8,6 +8,8 @@
 #include <fe2dem/macro/parameters.h>
 #include <fe2dem/macro/quasistatic_solver.h>
 
+#include "macro_test_helpers.h"
+
 #include <deal.II/base/parameter_handler.h>
 
 #include <gtest/gtest.h>
@@ -28,15 +30,7 @@ namespace
 {
   constexpr double young = 1e7, poisson = 0.3;
 
-  macro::Parameters parse_case(const std::string &text)
-  {
-    dealii::ParameterHandler prm;
-    macro::Parameters::declare(prm);
-    prm.parse_input_from_string(text);
-    macro::Parameters p;
-    p.parse(prm);
-    return p;
-  }
+  macro::Parameters parse_case(const std::string &text) { return fe2dem::testing::parse_prm(text); }
 
   std::string folder()
   {
@@ -398,13 +392,7 @@ TEST(FiniteStrain, AMaterialWithoutAFiniteStrainFormIsRefusedByName)
   const std::string u = "t*0.01*x; 0";
   auto              p = parse_case(box_case(2, u, "finite strain", 1, 1, "von mises"));
   auto              material = p.material.create<2>(MPI_COMM_WORLD);
-  try
-    {
-      macro::run_quasistatic<2>(p, *material, MPI_COMM_WORLD);
-      FAIL() << "von mises with finite strain was accepted";
-    }
-  catch (const base::InputError &e)
-    {
-      EXPECT_NE(std::string(e.what()).find("'von mises' has no finite-strain form"), std::string::npos) << e.what();
-    }
+  const std::string why = fe2dem::testing::input_error_of_run<2>(p, *material);
+  ASSERT_FALSE(why.empty()) << "von mises with finite strain was accepted";
+  EXPECT_NE(why.find("'von mises' has no finite-strain form"), std::string::npos) << why;
 }

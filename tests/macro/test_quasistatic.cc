@@ -6,6 +6,8 @@
 #include <fe2dem/macro/quasistatic_solver.h>
 #include <fe2dem/micro/types.h>
 
+#include "macro_test_helpers.h"
+
 #include <deal.II/base/mpi.h>
 #include <deal.II/base/parameter_handler.h>
 
@@ -25,15 +27,7 @@ using namespace fe2dem;
 
 namespace
 {
-  macro::Parameters parse(const std::string &text)
-  {
-    dealii::ParameterHandler prm;
-    macro::Parameters::declare(prm);
-    prm.parse_input_from_string(text);
-    macro::Parameters p;
-    p.parse(prm);
-    return p;
-  }
+  macro::Parameters parse(const std::string &text) { return fe2dem::testing::parse_prm(text); }
 
   std::string read_file(const std::string &path)
   {
@@ -758,28 +752,16 @@ TEST(BadInput, UnknownBoundaryIdAndBadExpressionsAreNamed)
   std::string text = patch_prm(2, 1, output_folder(""));
   auto        p    = parse(replace(text, "set boundary id = 3", "set boundary id = 7"));
   auto        m    = p.material.create<2>(MPI_COMM_WORLD);
-  try
-    {
-      macro::run_quasistatic<2>(p, *m, MPI_COMM_WORLD);
-      ADD_FAILURE() << "no error for a missing boundary id";
-    }
-  catch (const base::InputError &e)
-    {
-      EXPECT_NE(std::string(e.what()).find("boundary id 7"), std::string::npos) << e.what();
-      EXPECT_NE(std::string(e.what()).find("0, 1, 2, 3"), std::string::npos) << e.what();
-    }
+  std::string why = fe2dem::testing::input_error_of_run<2>(p, *m);
+  EXPECT_FALSE(why.empty()) << "no error for a missing boundary id";
+  EXPECT_NE(why.find("boundary id 7"), std::string::npos) << why;
+  EXPECT_NE(why.find("0, 1, 2, 3"), std::string::npos) << why;
   p = parse(replace(text, "t*(1e-3*x + 2e-4*y + 1e-4); t*(-3e-4*x + 5e-4*y - 2e-4)\n end\n subsection Boundary 2",
                     "t*(1e-3*x + 2e-4*y + 1e-4; 0\n end\n subsection Boundary 2"));
-  try
-    {
-      macro::run_quasistatic<2>(p, *m, MPI_COMM_WORLD);
-      ADD_FAILURE() << "no error for an unbalanced parenthesis";
-    }
-  catch (const base::InputError &e)
-    {
-      EXPECT_NE(std::string(e.what()).find("boundary id 0"), std::string::npos) << e.what();
-      EXPECT_NE(std::string(e.what()).find("function"), std::string::npos) << e.what();
-    }
+  why = fe2dem::testing::input_error_of_run<2>(p, *m);
+  EXPECT_FALSE(why.empty()) << "no error for an unbalanced parenthesis";
+  EXPECT_NE(why.find("boundary id 0"), std::string::npos) << why;
+  EXPECT_NE(why.find("function"), std::string::npos) << why;
   EXPECT_THROW(parse(replace(text, "set initial step = 1", "set initial step = 2")), base::InputError);
   EXPECT_THROW(parse(replace(text, "set Poisson's ratio = 0.25", "set Poisson's ratio = 0.5")).material.create<2>(MPI_COMM_WORLD),
                base::InputError);
