@@ -2,7 +2,12 @@
 # RVE of 100 disks (linear contacts, mu = 0.5) at every Gauss point, 4 steps of 0.25, Newton to 1e-6;
 # `homogeneous` is the boundary block u = t E x on every side, E = (-0.004, 0.001; 0.001, 0.002)
 # (all_sides makes such blocks).
-# Needs $work.
+# Without $work it makes one (KEEP_WORK=DIR: that one, kept), removed at exit, and goes there.
+if [ -z "${work:-}" ]; then
+  work=${KEEP_WORK:-$(mktemp -d)}; [ -n "${KEEP_WORK:-}" ] || trap 'rm -rf "$work"' EXIT
+  cd "$work" || exit 1
+fi
+fail() { echo "FAIL: $*"; exit 1; }
 dem_common='    set number of particles = 100
     set minimum radius = 0.9e-3
     set maximum radius = 1.1e-3

@@ -7,11 +7,7 @@
 set -u
 here=$(cd "$(dirname "$0")" && pwd)
 fe2dem=$1; rve=$2; mpiexec=$3
-work=${KEEP_WORK:-$(mktemp -d)}; [ -n "${KEEP_WORK:-}" ] || trap 'rm -rf "$work"' EXIT
-fail() { echo "FAIL: $*"; exit 1; }
-cd "$work" || exit 1
-
-source "$here/fe2_case.sh"
+source "$here/fe2_case.sh" # makes $work, goes there, defines fail
 
 # fe2dem-rve on the path eps(t) = t E, E = (-0.004, 0.001; 0.001, 0.002), t = 0.25 ... 1.
 printf 'exx, exy, eyx, eyy\n' > path.csv

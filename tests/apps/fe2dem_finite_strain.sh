@@ -9,11 +9,7 @@
 set -u
 here=$(cd "$(dirname "$0")" && pwd)
 fe2dem=$1; rve=$2; mpiexec=$3
-work=${KEEP_WORK:-$(mktemp -d)}; [ -n "${KEEP_WORK:-}" ] || trap 'rm -rf "$work"' EXIT
-fail() { echo "FAIL: $*"; exit 1; }
-cd "$work" || exit 1
-
-source "$here/fe2_case.sh"
+source "$here/fe2_case.sh" # makes $work, goes there, defines fail
 
 # F(t): t <= 0.5: I + 2t (F1 - I), F1 = (0.996, 0.002; 0, 1.002); t > 0.5: Q((t - 0.5) pi/3) F1.
 printf '# F_xx, F_xy, F_yx, F_yy\n' > path.csv
