@@ -160,7 +160,7 @@ namespace fe2dem::coupling
       return std::nullopt;
     // sigma = sigma_c + (d sigma / dE) : dE, the network's linear response (network_tangent.h)
     const Tensor4<dim> &C     = network_->tangent.relaxed;
-    Mat<dim>            sigma = to_matrix<dim>(symmetric_part<dim>(committed.diagnostics().stress));
+    Mat<dim>            sigma = to_matrix<dim>(symmetric_part<dim>(committed.stress())); // = diagnostics().stress
     for (int a = 0; a < dim; ++a)
       for (int b = 0; b < dim; ++b)
         for (int e = 0; e < dim; ++e)
