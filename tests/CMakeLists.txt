@@ -29,7 +29,8 @@ add_test(NAME pool.mpi2 COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 
          $<TARGET_FILE:fe2dem-test-pool> ${MPIEXEC_POSTFLAGS})
 
 # The macro solver on deal.II: at 1 rank through gtest, and the whole suite again at 2 ranks.
-add_executable(fe2dem-test-macro macro/test_quasistatic.cc macro/test_finite_strain.cc macro/test_newton.cc)
+add_executable(fe2dem-test-macro macro/test_quasistatic.cc macro/test_finite_strain.cc macro/test_newton.cc
+                                 macro/test_second_gradient.cc)
 target_link_libraries(fe2dem-test-macro PRIVATE fe2dem_macro GTest::gtest)
 target_compile_definitions(fe2dem-test-macro PRIVATE FE2DEM_PRM_DIR="${CMAKE_SOURCE_DIR}/prm")
 set_source_files_properties(macro/test_quasistatic.cc macro/test_finite_strain.cc PROPERTIES COMPILE_OPTIONS "-Wno-pedantic")

@@ -2,6 +2,7 @@
 #include <fe2dem/coupling/material_parameters.h>
 #include <fe2dem/micro/types.h>
 
+#include <deal.II/base/function_parser.h>
 #include <deal.II/base/parameter_handler.h>
 #include <deal.II/base/utilities.h>
 
@@ -37,9 +38,23 @@ namespace fe2dem::coupling
     template <int dim>
     std::unique_ptr<MaterialEvaluator<dim>> create_von_mises(const MaterialParameters &m, MPI_Comm, PointStates)
     {
+      const VonMisesParameters vm{m.youngs_modulus, m.poisson_ratio, m.yield_stress, m.hardening_modulus,
+                                  m.residual_yield_stress};
+      if (dealii::Utilities::trim(m.yield_stress_factor) == "1")
+        return std::make_unique<VonMisesMaterial<dim>>(vm);
+      auto f = std::make_shared<dealii::FunctionParser<3>>(1);
+      try
+        {
+          f->initialize("x,y,z", m.yield_stress_factor, {{"pi", dealii::numbers::PI}});
+          f->value(dealii::Point<3>()); // muparser reports a syntax error at the first evaluation
+        }
+      catch (const dealii::ExceptionBase &e)
+        {
+          throw base::InputError("Material/yield stress factor: cannot evaluate '" + m.yield_stress_factor +
+                                 "' as an expression of x, y, z");
+        }
       return std::make_unique<VonMisesMaterial<dim>>(
-        VonMisesParameters{m.youngs_modulus, m.poisson_ratio, m.yield_stress, m.hardening_modulus,
-                           m.residual_yield_stress});
+        vm, [f](const std::array<double, 3> &x) { return f->value(dealii::Point<3>(x[0], x[1], x[2])); });
     }
     template <int dim>
     std::unique_ptr<MaterialEvaluator<dim>> create_dem_rve(const MaterialParameters &m, MPI_Comm comm, PointStates states)
@@ -93,6 +108,9 @@ namespace fe2dem::coupling
                       "H < 0 (above -3 shear modulus): linear softening down to the residual yield stress");
     prm.declare_entry("residual yield stress", "0", Double(),
                       "von mises with H < 0: the yield stress softens to this and stays [Pa]");
+    prm.declare_entry("yield stress factor", "1", Anything(),
+                      "von mises: an expression of x, y, z (> 0) that scales the yield and residual yield stresses at "
+                      "each material point, e.g. an imperfection '1 - 0.01 * (abs(y - 0.5) < 0.02)'");
     prm.enter_subsection("DEM RVE");
     DemRveParameters::declare(prm);
     prm.leave_subsection();
@@ -109,6 +127,7 @@ namespace fe2dem::coupling
     yield_stress      = prm.get_double("yield stress");
     hardening_modulus = prm.get_double("hardening modulus");
     residual_yield_stress = prm.get_double("residual yield stress");
+    yield_stress_factor   = prm.get("yield stress factor");
     prm.enter_subsection("DEM RVE");
     if (model == "dem rve")
       dem.parse(prm);

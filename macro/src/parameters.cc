@@ -161,6 +161,18 @@ namespace fe2dem::macro
                       "finite strain: total Lagrangian; each material point gets F = I + Grad u and returns the first "
                       "Piola-Kirchhoff stress and dP/dF; tractions are per reference area, pressures follow the "
                       "deformed surface; stress outputs are Cauchy, strain outputs log V");
+    prm.declare_entry("second gradient modulus", "0", Patterns::Double(0),
+                      "D [Pa m^2]: > 0 adds the "
+                      "local second-gradient model (Chambon, Caillerie & Matsushima 2001; Matsushima, Chambon & "
+                      "Caillerie 2002), a relaxed gradient psi (FE_Q of degree - 1) tied to Grad u by a Lagrange "
+                      "multiplier (FE_Q of degree - 1 too) and the double stress D Grad psi; it regularizes softening, "
+                      "a localized zone about 2 pi sqrt(D / |softening modulus|) wide. Needs degree >= 2, small "
+                      "strain and the direct solver; no double tractions on the boundary. 0: the first-gradient model");
+    prm.declare_entry("second gradient penalty", "0", Patterns::Double(0),
+                      "beta [Pa] of an added energy beta/2 |Grad u - psi|^2 (augmented Lagrangian, with D > 0): it "
+                      "vanishes where psi = Grad u and stiffens the modes of Grad u within an element that the "
+                      "multiplier does not see, which a softening material localizes in otherwise; of the order "
+                      "of the material's elastic shear modulus");
     prm.leave_subsection();
   }
 
@@ -171,6 +183,19 @@ namespace fe2dem::macro
     quadrature_points = prm.get_integer("quadrature points");
     mean_dilatation   = prm.get("volumetric strain") == "cell mean";
     finite_strain     = prm.get("kinematics") == "finite strain";
+    second_gradient_modulus = prm.get_double("second gradient modulus");
+    second_gradient_penalty = prm.get_double("second gradient penalty");
+    if (second_gradient_modulus > 0 && degree < 2)
+      throw InputError("Finite element/second gradient modulus > 0 needs degree >= 2 (the displacement is FE_Q of the "
+                       "degree, the relaxed gradient and the multiplier FE_Q of degree - 1); degree = " +
+                       std::to_string(degree));
+    if (second_gradient_modulus > 0 && !(second_gradient_penalty > 0))
+      throw InputError("Finite element/second gradient modulus > 0 needs second gradient penalty > 0: without it a "
+                       "softening material localizes in the modes of Grad u within an element that the multiplier "
+                       "does not see (take the order of the material's elastic shear modulus)");
+    if (second_gradient_modulus > 0 && finite_strain)
+      throw InputError("Finite element/second gradient modulus > 0 is small strain only: kinematics = finite strain is "
+                       "not implemented with it");
     prm.leave_subsection();
   }
 
@@ -437,6 +462,9 @@ namespace fe2dem::macro
     time.parse(prm);
     newton.parse(prm);
     linear_solver.parse(prm);
+    if (discretization.second_gradient_modulus > 0 && linear_solver.type != "direct")
+      throw InputError("Linear solver/type = " + linear_solver.type + " cannot solve the saddle point of Finite "
+                       "element/second gradient modulus > 0 (the multiplier's block is zero): use type = direct");
     material.parse(prm);
     output.parse(prm);
     verification.parse(prm, dimension);

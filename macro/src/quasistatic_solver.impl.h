@@ -184,6 +184,48 @@ namespace fe2dem::macro
 
     inline std::string axis_name(unsigned int d) { return std::string(1, "xyz"[d]); }
 
+    /// The finite element: FE_Q(degree)^dim for u; with the second-gradient model (D > 0) also the
+    /// relaxed gradient psi and the Lagrange multiplier lambda of psi = Grad u, both FE_Q(degree - 1)^(dim^2)
+    /// (Q2-Q1-Q1 for degree 2). Components: u 0..dim-1, psi_ij dim + i dim + j, lambda_ij after.
+    /// With lambda in psi's space the psi-lambda block is that space's mass matrix, so the constraint makes
+    /// psi the L2 projection of Grad u and the saddle point is regular on any mesh (the inf-sup condition
+    /// of the multiplier holds through psi alone). The Q0 multiplier of Matsushima, Chambon & Caillerie
+    /// (IJNME 54 (2002) 499) is not: u's edge dofs see only the normal-derivative components, so
+    /// lambda_iy alternating in x (lambda_ix in y) is held by psi at the boundary only; a layer periodic in
+    /// x with an even number of columns is singular with it (found on the 4 x 80 shear layer).
+    template <int dim>
+    std::unique_ptr<FESystem<dim>> make_element(const Parameters &p)
+    {
+      const auto &d = p.discretization;
+      if (d.second_gradient_modulus <= 0)
+        return std::make_unique<FESystem<dim>>(FE_Q<dim>(d.degree), dim);
+      if (d.degree < 2 || d.finite_strain || p.linear_solver.type != "direct" || !(d.second_gradient_penalty > 0))
+        throw InputError("Finite element/second gradient modulus > 0 needs degree >= 2, small strain, second gradient "
+                         "penalty > 0 and Linear solver/type = direct");
+      return std::make_unique<FESystem<dim>>(FE_Q<dim>(d.degree), dim, FE_Q<dim>(d.degree - 1), 2 * dim * dim);
+    }
+
+    /// A function of the displacement's dim components seen as one of all n components of the element
+    /// (the others 0): Dirichlet data and the exact field of the second-gradient element.
+    template <int dim>
+    class DisplacementPart : public Function<dim>
+    {
+    public:
+      DisplacementPart(const Function<dim> &u, unsigned int n_components) : Function<dim>(n_components), u_(u) {}
+      double value(const Point<dim> &x, unsigned int c) const override { return c < dim ? u_.value(x, c) : 0.0; }
+      void   vector_value(const Point<dim> &x, Vector<double> &values) const override
+      {
+        Vector<double> v(dim);
+        u_.vector_value(x, v);
+        values = 0;
+        for (unsigned int c = 0; c < dim; ++c)
+          values(c) = v(c);
+      }
+
+    private:
+      const Function<dim> &u_;
+    };
+
     template <int dim>
     class QuasistaticSolver
     {
@@ -259,12 +301,15 @@ namespace fe2dem::macro
       TimerOutput                       timer;
 
       parallel::distributed::Triangulation<dim> triangulation;
-      FESystem<dim>                             fe;
+      std::unique_ptr<FESystem<dim>>            element;
+      const FESystem<dim>                      &fe;
+      const double                              second_gradient; ///< D, 0: first gradient only
       MappingQ<dim>                             mapping;
       QGauss<dim>                               quadrature;
       QGauss<dim - 1>                           face_quadrature;
       DoFHandler<dim>                           dof_handler;
       IndexSet                                  owned, relevant;
+      IndexSet                                  displacement_dofs; ///< owned dofs of u (all, without psi and lambda)
       AffineConstraints<double>                 hanging, constraints_hom, constraints_step; ///< hanging: of the mesh (hanging nodes, periodicity)
       TrilinosWrappers::SparseMatrix            system_matrix;
       LA                                        u_n, u, rhs, f_internal, f_reaction; ///< f_reaction = f_int - f_ext, all dofs

@@ -22,6 +22,89 @@ namespace fe2dem::macro
         t += ((mean - trace(t)) / dim) * unit_symmetric_tensor<dim>();
     }
 
+    /// The local second-gradient model (Chambon, Caillerie & Matsushima, IJSS 38 (2001) 8503; Matsushima,
+    /// Chambon & Caillerie, IJNME 54 (2002) 499), small strain, of the Lagrangian
+    ///   W(sym Grad u) + D/2 Grad psi : Grad psi - lambda : (Grad u - psi):
+    ///   u*:      int sigma : Grad u* - lambda : Grad u*    (sigma from the material point, added elsewhere)
+    ///   psi*:    int D psi_ij,k psi*_ij,k + lambda : psi*  (double stress Sigma_ijk = D psi_ij,k)
+    ///   lambda*: -int lambda* : (Grad u - psi)
+    /// Its Jacobian is symmetric; the lambda block is zero (a saddle point: the direct solver).
+    template <int dim>
+    struct SecondGradientCell
+    {
+      static constexpr unsigned int n_ij = dim * dim;
+      const FEValuesExtractors::Vector    u{0};
+      const FEValuesExtractors::Tensor<2> psi{dim}, lambda{dim + n_ij};
+      std::vector<unsigned int>           block; ///< of each cell dof: 0 u, 1 psi, 2 lambda
+      std::vector<Tensor<2, dim>>         grad_u, psi_q, lambda_q, Gu, Vpsi, Vlambda;
+      std::vector<Tensor<3, dim>>         grad_psi, Gpsi;
+
+      SecondGradientCell(const FESystem<dim> &fe, unsigned int n_q)
+        : grad_u(n_q), psi_q(n_q), lambda_q(n_q), Gu(fe.n_dofs_per_cell()), Vpsi(fe.n_dofs_per_cell()),
+          Vlambda(fe.n_dofs_per_cell()), grad_psi(n_q), Gpsi(fe.n_dofs_per_cell())
+      {
+        for (unsigned int i = 0; i < fe.n_dofs_per_cell(); ++i)
+          {
+            const unsigned int c = fe.system_to_component_index(i).first;
+            block.push_back(c < dim ? 0 : c < dim + n_ij ? 1 : 2);
+          }
+      }
+      void reinit(const FEValues<dim> &v, const LA &solution)
+      {
+        v[u].get_function_gradients(solution, grad_u);
+        v[psi].get_function_values(solution, psi_q);
+        v[psi].get_function_gradients(solution, grad_psi);
+        v[lambda].get_function_values(solution, lambda_q);
+      }
+      void add(const FEValues<dim> &v, unsigned int q, double D, double beta, double jxw, bool with_matrix,
+               Vector<double> &f, FullMatrix<double> &K)
+      {
+        const unsigned int   n         = block.size();
+        const Tensor<2, dim> deviation = grad_u[q] - psi_q[q];
+        for (unsigned int i = 0; i < n; ++i)
+          if (block[i] == 0)
+            {
+              Gu[i] = v[u].gradient(i, q);
+              f(i) += scalar_product(beta * deviation - lambda_q[q], Gu[i]) * jxw;
+            }
+          else if (block[i] == 1)
+            {
+              Vpsi[i] = v[psi].value(i, q);
+              Gpsi[i] = v[psi].gradient(i, q);
+              f(i) += (D * scalar_product(grad_psi[q], Gpsi[i]) + scalar_product(lambda_q[q] - beta * deviation, Vpsi[i])) * jxw;
+            }
+          else
+            {
+              Vlambda[i] = v[lambda].value(i, q);
+              f(i) -= scalar_product(Vlambda[i], grad_u[q] - psi_q[q]) * jxw;
+            }
+        if (!with_matrix)
+          return;
+        for (unsigned int i = 0; i < n; ++i)
+          for (unsigned int j = 0; j < n; ++j)
+            {
+              double k = 0;
+              if (block[i] == 0 && block[j] == 0)
+                k = beta * scalar_product(Gu[i], Gu[j]);
+              else if (block[i] == 0 && block[j] == 1)
+                k = -beta * scalar_product(Gu[i], Vpsi[j]);
+              else if (block[i] == 1 && block[j] == 0)
+                k = -beta * scalar_product(Vpsi[i], Gu[j]);
+              if (block[i] == 1 && block[j] == 1)
+                k = D * scalar_product(Gpsi[i], Gpsi[j]) + beta * scalar_product(Vpsi[i], Vpsi[j]);
+              else if (block[i] == 0 && block[j] == 2)
+                k = -scalar_product(Gu[i], Vlambda[j]);
+              else if (block[i] == 2 && block[j] == 0)
+                k = -scalar_product(Vlambda[i], Gu[j]);
+              else if (block[i] == 1 && block[j] == 2)
+                k = scalar_product(Vpsi[i], Vlambda[j]);
+              else if (block[i] == 2 && block[j] == 1)
+                k = scalar_product(Vlambda[i], Vpsi[j]);
+              K(i, j) += k * jxw;
+            }
+      }
+    };
+
     template <int dim>
     void QuasistaticSolver<dim>::strain_operators(const FEValues<dim>                                &fe_values,
                                                   std::vector<std::vector<SymmetricTensor<2, dim>>> &B) const
@@ -196,7 +279,8 @@ namespace fe2dem::macro
       Assembly result;
       ghosted = u_owned;
       const FEValuesExtractors::Vector displacement(0);
-      FEValues<dim>     fe_values(mapping, fe, quadrature, update_gradients | update_JxW_values);
+      FEValues<dim>     fe_values(mapping, fe, quadrature,
+                                  update_gradients | update_JxW_values | (second_gradient > 0 ? update_values : update_default));
       const bool        finite = prm.discretization.finite_strain;
       FEFaceValues<dim> fe_face(mapping, fe, face_quadrature,
                                 update_values | update_quadrature_points | update_normal_vectors | update_JxW_values |
@@ -273,6 +357,7 @@ namespace fe2dem::macro
       FiniteStrainCell                                  fs;               // finite strain: Grad N_i, d F_bar / du_i
       std::vector<coupling::Tensor2<dim>>               a_grad(dofs_per_cell); // A : Grad N_j
       std::vector<Tensor<2, dim>>                       face_gradients(face_quadrature.size());
+      SecondGradientCell<dim>                           sg(fe, n_q);
       for (auto &f : neumann)
         f.function->set_time(time);
       std::array<double, dim * dim> stress_sum{}, strain_sum{};
@@ -292,6 +377,8 @@ namespace fe2dem::macro
               gradient_operators(fe_values, fs);
             else
               strain_operators(fe_values, B);
+            if (second_gradient > 0)
+              sg.reinit(fe_values, ghosted);
             std::array<double, dim * dim> cs{}, ce{};
             double                        cell_volume = 0, cell_current_volume = 0;
             for (unsigned int q = 0; q < n_q; ++q, ++k)
@@ -337,6 +424,9 @@ namespace fe2dem::macro
                           for (unsigned int j = 0; j < dofs_per_cell; ++j)
                             cell_matrix(i, j) += (B[i][q] * c_grad[j]) * jxw;
                       }
+                    if (second_gradient > 0)
+                      sg.add(fe_values, q, second_gradient, prm.discretization.second_gradient_penalty, jxw, with_matrix,
+                             cell_internal, cell_matrix);
                   }
                 for (unsigned int ij = 0; ij < dim * dim; ++ij)
                   {

@@ -18,8 +18,11 @@ namespace fe2dem::macro
       du = 0;
       if (prm.linear_solver.type == "direct")
         {
-          SolverControl                    control(1, 0);
-          TrilinosWrappers::SolverDirect   solver(control);
+          SolverControl control(1, 0);
+          // the second-gradient saddle point (a zero multiplier block): MUMPS's symmetric-indefinite
+          // pivoting; KLU's partial pivoting loses accuracy and fills in on it
+          TrilinosWrappers::SolverDirect solver(
+            control, TrilinosWrappers::SolverDirect::AdditionalData(false, second_gradient > 0 ? "Amesos_Mumps" : "Amesos_Klu"));
           solver.solve(system_matrix, du, rhs);
           return;
         }
@@ -106,6 +109,13 @@ namespace fe2dem::macro
       };
       problem.largest_input_change = [&](const LA &du) { return largest_strain_of(du); };
       problem.refresh_tangents     = [&] { material.refresh_tangents(); };
+      if (fe.n_components() > dim) // psi and lambda have other units: the displacement test measures u
+        problem.displacement_norm = [&](const LA &v) {
+          double sum = 0;
+          for (const auto dof : displacement_dofs)
+            sum += v(dof) * v(dof);
+          return std::sqrt(Utilities::MPI::sum(sum, comm));
+        };
       problem.note                 = [&](const std::string &line) { pcout << line << std::endl; };
       problem.log_iteration        = [&](const NewtonIteration &i) {
         const double relative = i.reference > 0 ? i.residual / i.reference : 0.0;

@@ -15,7 +15,14 @@ namespace fe2dem::macro
       exact->set_time(time);
       Vector<float>     cell_errors(triangulation.n_active_cells());
       const QGauss<dim> q(fe.degree + 2);
-      VectorTools::integrate_difference(mapping, dof_handler, ghosted, *exact, cell_errors, q, norm);
+      if (fe.n_components() > dim) // the displacement's error only
+        {
+          const ComponentSelectFunction<dim> u_only(std::make_pair(0u, static_cast<unsigned int>(dim)), fe.n_components());
+          VectorTools::integrate_difference(mapping, dof_handler, ghosted, DisplacementPart<dim>(*exact, fe.n_components()),
+                                            cell_errors, q, norm, &u_only);
+        }
+      else
+        VectorTools::integrate_difference(mapping, dof_handler, ghosted, *exact, cell_errors, q, norm);
       return VectorTools::compute_global_error(triangulation, cell_errors, norm);
     }
 
@@ -137,9 +144,16 @@ namespace fe2dem::macro
       ghosted = u;
       DataOut<dim> data_out;
       data_out.attach_dof_handler(dof_handler);
-      const std::vector<std::string> names(dim, "displacement");
-      const std::vector<DataComponentInterpretation::DataComponentInterpretation> interpretation(
+      std::vector<std::string> names(dim, "displacement");
+      std::vector<DataComponentInterpretation::DataComponentInterpretation> interpretation(
         dim, DataComponentInterpretation::component_is_part_of_vector);
+      for (unsigned int c = dim; c < fe.n_components(); ++c) // second gradient: psi_ij, then lambda_ij
+        {
+          const unsigned int ij = (c - dim) % (dim * dim);
+          names.push_back(std::string(c < dim + dim * dim ? "relaxed_gradient_" : "multiplier_") + axis_name(ij / dim) +
+                          axis_name(ij % dim));
+          interpretation.push_back(DataComponentInterpretation::component_is_scalar);
+        }
       data_out.add_data_vector(ghosted, names, DataOut<dim>::type_dof_data, interpretation);
 
       const auto                 comps = symmetric_components<dim>();

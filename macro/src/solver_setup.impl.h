@@ -16,7 +16,9 @@ namespace fe2dem::macro
       , pcout(std::cout, Utilities::MPI::this_mpi_process(c) == 0)
       , timer(c, pcout, TimerOutput::summary, TimerOutput::wall_times)
       , triangulation(c)
-      , fe(FE_Q<dim>(p.discretization.degree), dim)
+      , element(make_element<dim>(p))
+      , fe(*element)
+      , second_gradient(p.discretization.second_gradient_modulus)
       , mapping(p.discretization.degree)
       , quadrature(p.discretization.quadrature_points ? p.discretization.quadrature_points : p.discretization.degree + 1)
       , face_quadrature(p.discretization.degree + 1)
@@ -78,6 +80,11 @@ namespace fe2dem::macro
       dof_handler.distribute_dofs(fe);
       owned = dof_handler.locally_owned_dofs();
       DoFTools::extract_locally_relevant_dofs(dof_handler, relevant);
+      {
+        std::vector<bool> u_components(fe.n_components(), false);
+        std::fill(u_components.begin(), u_components.begin() + dim, true);
+        displacement_dofs = DoFTools::extract_dofs(dof_handler, ComponentMask(u_components)) & owned;
+      }
 
       // Boundary ids present anywhere in the mesh (collective), to check the prm against.
       std::set<types::boundary_id> local_ids;
@@ -105,7 +112,9 @@ namespace fe2dem::macro
           auto f = make_function<dim>(c.expressions, constants, where + "/function");
           if (c.type == "displacement" || c.type == "point displacement")
             {
-              Dirichlet d{c.boundary_id, ComponentMask(c.components), std::move(f), {}, c.type == "point displacement", {}, {}};
+              std::vector<bool> mask(fe.n_components(), false); // u's components; psi and lambda are free
+              std::copy(c.components.begin(), c.components.end(), mask.begin());
+              Dirichlet d{c.boundary_id, ComponentMask(mask), std::move(f), {}, c.type == "point displacement", {}, {}};
               if (d.at_point)
                 {
                   double size = 0;
@@ -130,7 +139,7 @@ namespace fe2dem::macro
                 }
               for (unsigned int comp = 0; comp < dim; ++comp)
                 {
-                  std::vector<bool> one(dim, false);
+                  std::vector<bool> one(fe.n_components(), false);
                   one[comp] = true;
                   if (d.at_point)
                     {
@@ -194,7 +203,35 @@ namespace fe2dem::macro
       cell_strain.assign(triangulation.n_active_cells(), {});
       material.set_kinematics(prm.discretization.finite_strain ? coupling::Kinematics::finite_strain
                                                                : coupling::Kinematics::small_strain);
-      material.setup(point_ids);
+      std::vector<std::array<double, 3>> positions;
+      {
+        FEValues<dim> fe_values(mapping, fe, quadrature, update_quadrature_points);
+        for (const auto &cell : dof_handler.active_cell_iterators())
+          if (cell->is_locally_owned())
+            {
+              fe_values.reinit(cell);
+              for (unsigned int q = 0; q < quadrature.size(); ++q)
+                {
+                  std::array<double, 3> x{};
+                  for (unsigned int d = 0; d < dim; ++d)
+                    x[d] = fe_values.quadrature_point(q)[d];
+                  positions.push_back(x);
+                }
+            }
+      }
+      std::string refused; // a parameter refused at some points (yield stress factor) ends every rank
+      try
+        {
+          material.set_point_positions(positions);
+          material.setup(point_ids);
+        }
+      catch (const InputError &e)
+        {
+          refused = e.what();
+        }
+      for (const auto &r : Utilities::MPI::all_gather(comm, refused))
+        if (!r.empty())
+          throw InputError(r);
     }
 
     template <int dim>
@@ -205,7 +242,11 @@ namespace fe2dem::macro
       if (!d.at_point)
         {
           if (zero)
-            VectorTools::interpolate_boundary_values(mapping, dof_handler, d.id, Functions::ZeroFunction<dim>(dim), values, d.mask);
+            VectorTools::interpolate_boundary_values(mapping, dof_handler, d.id,
+                                                     Functions::ZeroFunction<dim>(fe.n_components()), values, d.mask);
+          else if (fe.n_components() > dim)
+            VectorTools::interpolate_boundary_values(mapping, dof_handler, d.id,
+                                                     DisplacementPart<dim>(*d.function, fe.n_components()), values, d.mask);
           else
             VectorTools::interpolate_boundary_values(mapping, dof_handler, d.id, *d.function, values, d.mask);
           return values;

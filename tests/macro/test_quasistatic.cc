@@ -67,10 +67,13 @@ namespace
   }
 
   template <int dim>
-  void check_patch(int degree, const std::string &linear_solver = "direct", bool mean_dilatation = false)
+  void check_patch(int degree, const std::string &linear_solver = "direct", bool mean_dilatation = false,
+                   double second_gradient = 0)
   {
     auto p = parse(patch_prm(dim, degree, output_folder("")));
     p.discretization.mean_dilatation   = mean_dilatation;
+    p.discretization.second_gradient_modulus = second_gradient;
+    p.discretization.second_gradient_penalty = second_gradient > 0 ? 4e8 : 0.0;
     p.linear_solver.type               = linear_solver;
     p.linear_solver.relative_tolerance = 1e-14;
     auto       material = p.material.create<dim>(MPI_COMM_WORLD);
@@ -188,6 +191,11 @@ TEST(PatchTest, Q2In3D) { check_patch<3>(2); }
 TEST(PatchTest, Q1In3DWithCgAndAlgebraicMultigrid) { check_patch<3>(1, "cg amg"); }
 TEST(PatchTest, Q2In2DWithCgAndAlgebraicMultigrid) { check_patch<2>(2, "cg amg"); }
 // B-bar passes the patch test: a linear field has the same volumetric strain at every point of a cell.
+// A homogeneous strain: psi = Grad u is uniform, the double stress and lambda vanish, u is exact.
+TEST(PatchTest, Q2Q1Q1SecondGradientIn2D) { check_patch<2>(2, "direct", false, 1e3); }
+TEST(PatchTest, Q2Q1Q1SecondGradientIn3D) { check_patch<3>(2, "direct", false, 1e3); }
+TEST(PatchTest, Q2Q1Q1SecondGradientWithTheCellMeanDilatation) { check_patch<2>(2, "direct", true, 1e3); }
+
 TEST(PatchTest, Q1In2DWithTheCellMeanDilatation) { check_patch<2>(1, "direct", true); }
 TEST(PatchTest, Q1In3DWithTheCellMeanDilatation) { check_patch<3>(1, "direct", true); }
 

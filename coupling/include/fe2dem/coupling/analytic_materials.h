@@ -10,6 +10,9 @@
 #include <Eigen/Core>
 
 #include <array>
+#include <cmath>
+#include <functional>
+#include <string>
 #include <cstring>
 #include <stdexcept>
 
@@ -227,6 +230,23 @@ namespace fe2dem::coupling
                                            [model = VonMisesModel<dim>(parameters)](const MaterialPointId &) {
                                              return VonMisesPoint<dim>(model);
                                            })
+    {}
+    /// With the yield and residual yield stresses scaled at each point by yield_factor(x) > 0 (an
+    /// imperfection: Material/yield stress factor).
+    VonMisesMaterial(const VonMisesParameters &parameters, std::function<double(const std::array<double, 3> &)> yield_factor)
+      : LocalPool<dim, VonMisesPoint<dim>>(
+          "von mises",
+          typename LocalPool<dim, VonMisesPoint<dim>>::PlacedFactory(
+            [parameters, yield_factor](const MaterialPointId &, const std::array<double, 3> &x) {
+              const double f = yield_factor(x);
+              if (!(f > 0) || !std::isfinite(f))
+                throw base::InputError("Material/yield stress factor: " + std::to_string(f) + " at (" + std::to_string(x[0]) +
+                                       ", " + std::to_string(x[1]) + ", " + std::to_string(x[2]) + ") (allowed > 0)");
+              VonMisesParameters scaled = parameters;
+              scaled.yield_stress *= f;
+              scaled.residual_yield_stress *= f;
+              return VonMisesPoint<dim>(VonMisesModel<dim>(scaled));
+            }))
     {}
   };
 } // namespace fe2dem::coupling

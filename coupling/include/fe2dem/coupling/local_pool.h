@@ -46,10 +46,19 @@ namespace fe2dem::coupling
   {
   public:
     using Factory = std::function<Point(const MaterialPointId &)>;
+    /// A point whose parameters depend on where it is (set_point_positions; (0, 0, 0) when none given).
+    using PlacedFactory = std::function<Point(const MaterialPointId &, const std::array<double, 3> &)>;
 
     LocalPool(std::string name, Factory factory, const LocalProbes &probes = {})
+      : LocalPool(std::move(name), PlacedFactory([f = std::move(factory)](const MaterialPointId &id,
+                                                                           const std::array<double, 3> &) { return f(id); }),
+                  probes)
+    {}
+    LocalPool(std::string name, PlacedFactory factory, const LocalProbes &probes = {})
       : name_(std::move(name)), factory_(std::move(factory)), probes_(probes)
     {}
+
+    void set_point_positions(const std::vector<std::array<double, 3>> &positions) override { positions_ = positions; }
 
     std::string name() const override { return name_; }
 
@@ -57,8 +66,12 @@ namespace fe2dem::coupling
     {
       points_.clear();
       points_.reserve(local_points.size());
-      for (const auto &id : local_points)
-        points_.push_back(Entry{id, factory_(id), false});
+      if (!positions_.empty() && positions_.size() != local_points.size())
+        throw std::logic_error(name_ + ": " + std::to_string(positions_.size()) + " positions for " +
+                               std::to_string(local_points.size()) + " material points");
+      for (std::size_t k = 0; k < local_points.size(); ++k)
+        points_.push_back(Entry{local_points[k], factory_(local_points[k], positions_.empty() ? std::array<double, 3>{} : positions_[k]),
+                                false});
       std::sort(points_.begin(), points_.end(), [](const Entry &a, const Entry &b) { return a.id < b.id; });
       if (std::adjacent_find(points_.begin(), points_.end(), [](const Entry &a, const Entry &b) { return a.id == b.id; }) !=
           points_.end())
@@ -148,7 +161,8 @@ namespace fe2dem::coupling
     }
 
     std::string        name_;
-    Factory            factory_;
+    PlacedFactory      factory_;
+    std::vector<std::array<double, 3>> positions_;
     LocalProbes        probes_;
     std::vector<Entry> points_;
     ProbeStatistics    probe_statistics_;

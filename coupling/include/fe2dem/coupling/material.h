@@ -110,6 +110,9 @@ namespace fe2dem::coupling
       kinematics_ = kinematics;
     }
     Kinematics kinematics() const { return kinematics_; }
+    /// Before setup, for materials whose parameters vary in space: the points' positions (x, y, z; z = 0
+    /// in 2D) in the order of setup's local_points. The others ignore them.
+    virtual void set_point_positions(const std::vector<std::array<double, 3>> &positions) { (void)positions; }
     /// The material points held on this rank's cells; called once before anything else.
     virtual void setup(const std::vector<MaterialPointId> &local_points) = 0;
     /// Trial state of each point for its strain, from the point's last committed state.

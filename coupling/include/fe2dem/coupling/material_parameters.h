@@ -25,6 +25,7 @@ namespace fe2dem::coupling
     double      yield_stress      = 1e6;
     double      hardening_modulus = 0;
     double      residual_yield_stress = 0; ///< von mises with linear softening
+    std::string yield_stress_factor   = "1"; ///< von mises: an expression of x, y, z scaling both yield stresses
     DemRveParameters dem; ///< dem rve: subsection Material/DEM RVE
 
     static void declare(dealii::ParameterHandler &prm);

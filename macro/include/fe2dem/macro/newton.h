@@ -58,6 +58,10 @@ namespace fe2dem::macro
     std::function<void()> refresh_tangents;
     std::function<void(const NewtonIteration &)> log_iteration;
     std::function<void(const std::string &)>     note; ///< a line of the progress log
+    /// The norm of the displacement test |du| <= tol |u| (empty: l2_norm()); a mixed element measures
+    /// its displacement dofs only.
+    std::function<double(const Vector &)> displacement_norm;
+    double norm_of(const Vector &v) const { return displacement_norm ? displacement_norm(v) : v.l2_norm(); }
   };
 
   /// Drives u from the converged state of the last step (its value on entry) to the equilibrium of
@@ -109,7 +113,7 @@ namespace fe2dem::macro
       line.iteration           = it + 1;
       line.residual            = res.residual_norm;
       line.reference           = res.reference_norm;
-      line.correction_norm     = back.l2_norm();
+      line.correction_norm     = problem.norm_of(back);
       line.not_converged       = res.n_not_converged;
       line.first_not_converged = res.first_not_converged;
       log_iteration(line);
@@ -177,8 +181,8 @@ namespace fe2dem::macro
               radius = std::max(radius / g, radius_start / 16.0);
           }
         u                      = u_try;
-        const double du_norm   = alpha * du.l2_norm();
-        const double u_norm    = u.l2_norm();
+        const double du_norm   = alpha * problem.norm_of(du);
+        const double u_norm    = problem.norm_of(u);
         const double reference = res.reference_norm;
         record.iterations      = it;
         log_iteration(NewtonIteration{it, res.residual_norm, reference, du_norm, alpha, alpha_limited, limited_by,

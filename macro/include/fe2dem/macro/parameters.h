@@ -36,6 +36,13 @@ namespace fe2dem::macro
     bool mean_dilatation = false;
     /// Total Lagrangian (finite strain): the materials get H = Grad u and answer P (coupling/material.h).
     bool finite_strain = false;
+    /// D of the local second-gradient model (Chambon, Caillerie & Matsushima 2001): the double stress
+    /// Sigma_ijk = D psi_ij,k of a relaxed gradient psi tied to Grad u by a Lagrange multiplier. 0: the
+    /// first-gradient model (the default, bitwise today's).
+    double second_gradient_modulus = 0;
+    /// beta of the added energy beta/2 |Grad u - psi|^2 (an augmented Lagrangian): 0 where psi = Grad u
+    /// holds, it stiffens the modes within elements that the multiplier does not see.
+    double second_gradient_penalty = 0;
 
     static void declare(dealii::ParameterHandler &prm);
     void        parse(dealii::ParameterHandler &prm);
