@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # FE2 end to end (issue "FE2 coupling"): a one-element and a 2 x 2 mesh under a homogeneous strain
-# path (u = t E x on every side) reproduce fe2dem-rve on the same path, at 1 and 2 ranks; an RVE that
+# path (u = t E x on every side) reproduce fe2dem-rve on the same path, at 1 and 2 ranks, also with the
+# second-gradient model (Finite element/second gradient modulus, issue 26); an RVE that
 # loses its contacts cuts the macro step back, is reported, and ends the run cleanly; fe2dem-rve
 # started from a checkpoint's material point continues the path as the FE2 run does.
 # usage: fe2dem_fe2.sh FE2DEM FE2DEM_RVE MPIEXEC   (KEEP_WORK=DIR: work in DIR and keep it)
@@ -20,7 +21,13 @@ write_rve rve.prm "  set program = strain path
 
 write_fe2 one "1, 1" "$homogeneous"
 write_fe2 four "2, 2" "$homogeneous"
-for run in "one 1" "four 1" "four 2"; do
+# the second-gradient model (Q2-Q1-Q1, 9 RVEs a cell): under a homogeneous strain psi = Grad u, lambda = 0
+second_gradient='set dimension = 2\nsubsection Finite element\n  set degree = 2\n  set second gradient modulus = 1\n  set second gradient penalty = 1e7\nend'
+for name in one four; do
+  sed -e "s|^set dimension = 2|$second_gradient|" -e "s|set folder = $work/$name|set folder = $work/sg_$name|" "$name.prm" > "sg_$name.prm"
+  grep -q "second gradient modulus = 1" "sg_$name.prm" && grep -q "folder = $work/sg_$name" "sg_$name.prm" || fail "sg_$name.prm not made"
+done
+for run in "one 1" "four 1" "four 2" "sg_one 1" "sg_four 2"; do
   set -- $run
   "$mpiexec" -np "$2" "$fe2dem" "$1.prm" > "$1-$2.log" 2>&1 || fail "fe2dem $1 on $2 ranks: $(tail -5 "$1-$2.log")"
   grep -q "initial residual" "$1-$2.log" || fail "no initial residual reported"
