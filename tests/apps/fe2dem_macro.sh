@@ -29,6 +29,7 @@ echo "$out" | grep -q "kirsch_2d.prm: ok" || fail "--check: the good file not re
 # --check refuses what a run refuses before its first step (issue 28, 1): each line is a sed script
 # on biaxial_2d_small.prm (or plate_hole_plastic_2d.prm after a '|') and what the message must name
 B="$prm_dir/fe2/biaxial_2d_small.prm"; P="$prm_dir/macro/plate_hole_plastic_2d.prm"; C="$prm_dir/macro/compression_3d.prm"; K="$prm_dir/macro/kirsch_2d.prm"
+L="$prm_dir/macro/shear_layer_second_gradient_2d.prm"
 while IFS='|' read -r file script expected; do
   sed "$script" "${!file}" > "$work/hostile.prm"
   out=$("$exe" --check "$work/hostile.prm" 2>&1); rc=$?
@@ -51,6 +52,10 @@ B|s/set point       = 0, 0/set point = -inf, 0/|'Boundary conditions/Boundary 5/
 B|s/set point       = 0, 0/set point = µ, 0/|'µ' is not a number
 B|s/set components  = x/set components = 1, 2/|'1' is not a component of a 2D displacement
 B|s/subsection Boundary conditions/subsection Boundary conditions\n  set function constants = p0=1e+05 m/|the value of 'p0' is not a number
+L|s/set second gradient penalty = 4e8/set second gradient penalty = 0/|second gradient modulus > 0 needs second gradient penalty > 0
+L|s/set degree                  = 2/set degree = 1/|second gradient modulus > 0 needs degree >= 2
+L|s/set yield stress factor   = .*/set yield stress factor = y - 0.5/|Material/yield stress factor: -0.
+L|s/set yield stress factor   = .*/set yield stress factor = 1 +* y/|Material/yield stress factor: cannot evaluate
 CASES
 
 out=$(run1 "$work/missing.prm" 2>&1); rc=$?
