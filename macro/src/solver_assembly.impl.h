@@ -35,18 +35,22 @@ namespace fe2dem::macro
       static constexpr unsigned int n_ij = dim * dim;
       const FEValuesExtractors::Vector    u{0};
       const FEValuesExtractors::Tensor<2> psi{dim}, lambda{dim + n_ij};
-      std::vector<unsigned int>           block; ///< of each cell dof: 0 u, 1 psi, 2 lambda
-      std::vector<Tensor<2, dim>>         grad_u, psi_q, lambda_q, Gu, Vpsi, Vlambda;
-      std::vector<Tensor<3, dim>>         grad_psi, Gpsi;
+      /// Every shape function is primitive: one field (0 u, 1 psi, 2 lambda), one component of it (u: i;
+      /// psi, lambda: i dim + j), a scalar value and gradient.
+      std::vector<unsigned int>   block, component;
+      std::vector<double>         N;
+      std::vector<Tensor<1, dim>> g;
+      std::vector<Tensor<2, dim>> grad_u, psi_q, lambda_q;
+      std::vector<Tensor<3, dim>> grad_psi;
 
       SecondGradientCell(const FESystem<dim> &fe, unsigned int n_q)
-        : grad_u(n_q), psi_q(n_q), lambda_q(n_q), Gu(fe.n_dofs_per_cell()), Vpsi(fe.n_dofs_per_cell()),
-          Vlambda(fe.n_dofs_per_cell()), grad_psi(n_q), Gpsi(fe.n_dofs_per_cell())
+        : N(fe.n_dofs_per_cell()), g(fe.n_dofs_per_cell()), grad_u(n_q), psi_q(n_q), lambda_q(n_q), grad_psi(n_q)
       {
         for (unsigned int i = 0; i < fe.n_dofs_per_cell(); ++i)
           {
             const unsigned int c = fe.system_to_component_index(i).first;
             block.push_back(c < dim ? 0 : c < dim + n_ij ? 1 : 2);
+            component.push_back(c < dim ? c : (c - dim) % n_ij);
           }
       }
       void reinit(const FEValues<dim> &v, const LA &solution)
@@ -56,50 +60,51 @@ namespace fe2dem::macro
         v[psi].get_function_gradients(solution, grad_psi);
         v[lambda].get_function_values(solution, lambda_q);
       }
+      static double entry(const Tensor<2, dim> &t, unsigned int ij) { return t[ij / dim][ij % dim]; }
       void add(const FEValues<dim> &v, unsigned int q, double D, double beta, double jxw, bool with_matrix,
                Vector<double> &f, FullMatrix<double> &K)
       {
         const unsigned int   n         = block.size();
         const Tensor<2, dim> deviation = grad_u[q] - psi_q[q];
+        const Tensor<2, dim> u_stress  = beta * deviation - lambda_q[q]; // conjugate to Grad u*
         for (unsigned int i = 0; i < n; ++i)
-          if (block[i] == 0)
-            {
-              Gu[i] = v[u].gradient(i, q);
-              f(i) += scalar_product(beta * deviation - lambda_q[q], Gu[i]) * jxw;
-            }
-          else if (block[i] == 1)
-            {
-              Vpsi[i] = v[psi].value(i, q);
-              Gpsi[i] = v[psi].gradient(i, q);
-              f(i) += (D * scalar_product(grad_psi[q], Gpsi[i]) + scalar_product(lambda_q[q] - beta * deviation, Vpsi[i])) * jxw;
-            }
-          else
-            {
-              Vlambda[i] = v[lambda].value(i, q);
-              f(i) -= scalar_product(Vlambda[i], grad_u[q] - psi_q[q]) * jxw;
-            }
+          {
+            N[i]                 = v.shape_value(i, q);
+            g[i]                 = v.shape_grad(i, q);
+            const unsigned int c = component[i];
+            if (block[i] == 0) // u_c*,l
+              f(i) += (u_stress[c] * g[i]) * jxw;
+            else if (block[i] == 1) // psi_ij*, psi_ij*,k
+              {
+                Tensor<1, dim> grad_psi_c;
+                for (unsigned int k = 0; k < dim; ++k)
+                  grad_psi_c[k] = grad_psi[q][c / dim][c % dim][k];
+                f(i) += (D * (grad_psi_c * g[i]) - entry(u_stress, c) * N[i]) * jxw;
+              }
+            else // lambda_ij*
+              f(i) -= entry(deviation, c) * N[i] * jxw;
+          }
         if (!with_matrix)
           return;
+        // u_a,l against a tensor field's component ij: a == i, and then g_l with l = j
+        const auto gradient_on = [](unsigned int a, const Tensor<1, dim> &gu, unsigned int ij) {
+          return ij / dim == a ? gu[ij % dim] : 0.0;
+        };
         for (unsigned int i = 0; i < n; ++i)
           for (unsigned int j = 0; j < n; ++j)
             {
-              double k = 0;
-              if (block[i] == 0 && block[j] == 0)
-                k = beta * scalar_product(Gu[i], Gu[j]);
-              else if (block[i] == 0 && block[j] == 1)
-                k = -beta * scalar_product(Gu[i], Vpsi[j]);
-              else if (block[i] == 1 && block[j] == 0)
-                k = -beta * scalar_product(Vpsi[i], Gu[j]);
-              if (block[i] == 1 && block[j] == 1)
-                k = D * scalar_product(Gpsi[i], Gpsi[j]) + beta * scalar_product(Vpsi[i], Vpsi[j]);
-              else if (block[i] == 0 && block[j] == 2)
-                k = -scalar_product(Gu[i], Vlambda[j]);
-              else if (block[i] == 2 && block[j] == 0)
-                k = -scalar_product(Vlambda[i], Gu[j]);
-              else if (block[i] == 1 && block[j] == 2)
-                k = scalar_product(Vpsi[i], Vlambda[j]);
-              else if (block[i] == 2 && block[j] == 1)
-                k = scalar_product(Vlambda[i], Vpsi[j]);
+              const unsigned int bi = block[i], bj = block[j], ci = component[i], cj = component[j];
+              double             k  = 0;
+              if (bi == 0 && bj == 0)
+                k = ci == cj ? beta * (g[i] * g[j]) : 0.0;
+              else if (bi == 1 && bj == 1)
+                k = ci == cj ? D * (g[i] * g[j]) + beta * N[i] * N[j] : 0.0;
+              else if (bi == 0 && bj != 0)
+                k = (bj == 1 ? -beta : -1.0) * gradient_on(ci, g[i], cj) * N[j];
+              else if (bj == 0 && bi != 0)
+                k = (bi == 1 ? -beta : -1.0) * gradient_on(cj, g[j], ci) * N[i];
+              else if (bi != bj) // psi - lambda
+                k = ci == cj ? N[i] * N[j] : 0.0;
               K(i, j) += k * jxw;
             }
       }

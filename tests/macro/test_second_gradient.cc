@@ -52,17 +52,20 @@ namespace
     return 2 * (M_PI - std::atan(r) - std::asin(s)) / k;
   }
 
-  std::string layer_prm(double D, unsigned refinements, double end_time, const std::string &folder)
+  /// In 3D the layer is periodic in x and z, one cell deep: the same simple shear.
+  std::string layer_prm(double D, unsigned refinements, double end_time, const std::string &folder, int dim = 2)
   {
     std::ostringstream s;
     s << std::setprecision(17);
-    s << "set dimension = 2\n"
-      << "subsection Geometry\n set type = box\n set lower corner = 0, 0\n set upper corner = 0.05, 1\n"
-      << " set subdivisions = 1, " << (20 << refinements) << "\n set periodic directions = x\nend\n"
+    s << "set dimension = " << dim << "\n"
+      << "subsection Geometry\n set type = box\n set lower corner = 0, 0, 0\n set upper corner = 0.05, 1, 0.05\n"
+      << " set subdivisions = 1, " << (20 << refinements) << (dim == 3 ? ", 1" : "") << "\n set periodic directions = "
+      << (dim == 3 ? "x, z" : "x") << "\nend\n"
       << "subsection Finite element\n set degree = 2\n set second gradient modulus = " << D << "\n set second gradient penalty = " << (D > 0 ? shear : 0.0) << "\nend\n"
       << "subsection Boundary conditions\n"
-      << " subsection Boundary 1\n  set boundary id = 2\n  set type = displacement\n  set function = 0; 0\n end\n"
-      << " subsection Boundary 2\n  set boundary id = 3\n  set type = displacement\n  set function = 0.004*t; 0\n end\n"
+      << " subsection Boundary 1\n  set boundary id = 2\n  set type = displacement\n  set function = 0\n end\n"
+      << " subsection Boundary 2\n  set boundary id = 3\n  set type = displacement\n  set function = 0.004*t; 0"
+      << (dim == 3 ? "; 0" : "") << "\n end\n"
       << "end\n"
       << "subsection Time\n set end time = " << end_time << "\n set initial step = 0.01\n set maximum step = 0.01\nend\n"
       << "subsection Newton\n set residual tolerance = 1e-9\n set displacement tolerance = 1e-9\nend\n"
@@ -75,10 +78,11 @@ namespace
 
   /// The material of the prm, recording where its points are, so that the test can read their plastic
   /// strain by position after the run.
-  class Recorded : public coupling::MaterialEvaluator<2>
+  template <int dim>
+  class Recorded : public coupling::MaterialEvaluator<dim>
   {
   public:
-    explicit Recorded(std::unique_ptr<coupling::MaterialEvaluator<2>> m) : m_(std::move(m)) {}
+    explicit Recorded(std::unique_ptr<coupling::MaterialEvaluator<dim>> m) : m_(std::move(m)) {}
     std::string name() const override { return m_->name(); }
     void        set_point_positions(const std::vector<std::array<double, 3>> &x) override
     {
@@ -90,8 +94,8 @@ namespace
       ids = points;
       m_->setup(points);
     }
-    void evaluate(const std::vector<coupling::MaterialRequest<2>> &r, bool t,
-                  std::vector<coupling::MaterialResponse<2>> &out) override
+    void evaluate(const std::vector<coupling::MaterialRequest<dim>> &r, bool t,
+                  std::vector<coupling::MaterialResponse<dim>> &out) override
     {
       m_->evaluate(r, t, out);
     }
@@ -123,7 +127,7 @@ namespace
     std::vector<coupling::MaterialPointId>              ids;
 
   private:
-    std::unique_ptr<coupling::MaterialEvaluator<2>> m_;
+    std::unique_ptr<coupling::MaterialEvaluator<dim>> m_;
   };
 
   /// The plastic zone's width: its edges where the line through the outermost two plastic points of
@@ -159,13 +163,14 @@ namespace
     std::vector<std::pair<double, double>> profile;
   };
 
+  template <int dim = 2>
   LayerRun run_layer(double D, unsigned refinements, double end_time)
   {
-    const std::string folder = "macro-test-output/SecondGradient.layer-D" + std::to_string(static_cast<long>(D)) + "-r" +
-                               std::to_string(refinements);
-    auto       p = fe2dem::testing::parse_prm(layer_prm(D, refinements, end_time, folder));
-    Recorded   material(p.material.create<2>(MPI_COMM_WORLD));
-    const auto summary = macro::run_quasistatic<2>(p, material, MPI_COMM_WORLD);
+    const std::string folder = "macro-test-output/SecondGradient.layer" + std::to_string(dim) + "d-D" +
+                               std::to_string(static_cast<long>(D)) + "-r" + std::to_string(refinements);
+    auto          p = fe2dem::testing::parse_prm(layer_prm(D, refinements, end_time, folder, dim));
+    Recorded<dim> material(p.material.create<dim>(MPI_COMM_WORLD));
+    const auto    summary = macro::run_quasistatic<dim>(p, material, MPI_COMM_WORLD);
     LayerRun   r;
     r.completed = summary.completed;
     r.message   = summary.message;
@@ -181,7 +186,7 @@ namespace
         std::vector<double> row;
         for (std::stringstream s(line); std::getline(s, line, ',');)
           row.push_back(std::stod(line));
-        r.curve.push_back({row[1], row[column] / 0.05});
+        r.curve.push_back({row[1], row[column] / (dim == 2 ? 0.05 : 0.05 * 0.05)}); // per area of the top
       }
     r.profile = material.plastic_strain_profile();
     r.width   = zone_width(r.profile);
@@ -230,6 +235,21 @@ TEST(SecondGradient, AShearLayerLocalizesInTheClosedFormWidthOnThreeMeshes)
     for (unsigned r = 0; r < 2; ++r)
       EXPECT_NEAR(at_time(runs[r].curve, t), at_time(runs[2].curve, t), 0.02 * at_time(runs[2].curve, t))
         << "t = " << t << ", h/" << (1 << r);
+}
+
+// In 3D (periodic in x and z) the layer is the same simple shear: the 2D curve and zone.
+TEST(SecondGradient, TheShearLayerIn3DIsThe2DOne)
+{
+  const double   D = 1.1194e5, end = 0.42;
+  const LayerRun two = run_layer<2>(D, 0, end), three = run_layer<3>(D, 0, end);
+  ASSERT_TRUE(three.completed) << three.message;
+  double worst = 0; // the steps may differ where round-off picks another cutback at the peak
+  for (const auto &[t, tau] : two.curve)
+    worst = std::max(worst, std::abs(at_time(three.curve, t) - tau) / 6e5);
+  EXPECT_LT(worst, 1e-9);
+  EXPECT_NEAR(three.width, two.width, 1e-9 * two.width);
+  std::cout << "3D: zone " << three.width << " (2D " << two.width << "), curves apart by " << worst << " of the peak"
+            << std::endl;
 }
 
 // Without the second gradient the plastic zone is the row of elements at the weak spot, its width
