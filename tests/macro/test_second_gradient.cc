@@ -13,7 +13,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -52,14 +51,14 @@ namespace
     return 2 * (M_PI - std::atan(r) - std::asin(s)) / k;
   }
 
-  /// In 3D the layer is periodic in x and z, one cell deep: the same simple shear.
-  std::string layer_prm(double D, unsigned refinements, double end_time, const std::string &folder, int dim = 2)
+  /// 20 * 2^halvings cells across the layer; in 3D it is periodic in x and z, one cell deep: the same simple shear.
+  std::string layer_prm(double D, unsigned halvings, double end_time, const std::string &folder, int dim = 2)
   {
     std::ostringstream s;
     s << std::setprecision(17);
     s << "set dimension = " << dim << "\n"
       << "subsection Geometry\n set type = box\n set lower corner = 0, 0, 0\n set upper corner = 0.05, 1, 0.05\n"
-      << " set subdivisions = 1, " << (20 << refinements) << (dim == 3 ? ", 1" : "") << "\n set periodic directions = "
+      << " set subdivisions = 1, " << (20 << halvings) << (dim == 3 ? ", 1" : "") << "\n set periodic directions = "
       << (dim == 3 ? "x, z" : "x") << "\nend\n"
       << "subsection Finite element\n set degree = 2\n set second gradient modulus = " << D << "\n set second gradient penalty = " << (D > 0 ? shear : 0.0) << "\nend\n"
       << "subsection Boundary conditions\n"
@@ -164,11 +163,11 @@ namespace
   };
 
   template <int dim = 2>
-  LayerRun run_layer(double D, unsigned refinements, double end_time)
+  LayerRun run_layer(double D, unsigned halvings, double end_time)
   {
     const std::string folder = "macro-test-output/SecondGradient.layer" + std::to_string(dim) + "d-D" +
-                               std::to_string(static_cast<long>(D)) + "-r" + std::to_string(refinements);
-    auto          p = fe2dem::testing::parse_prm(layer_prm(D, refinements, end_time, folder, dim));
+                               std::to_string(static_cast<long>(D)) + "-h" + std::to_string(halvings);
+    auto          p = fe2dem::testing::parse_prm(layer_prm(D, halvings, end_time, folder, dim));
     Recorded<dim> material(p.material.create<dim>(MPI_COMM_WORLD));
     const auto    summary = macro::run_quasistatic<dim>(p, material, MPI_COMM_WORLD);
     LayerRun   r;
