@@ -2,7 +2,7 @@
 """The second-gradient regularization (issue 26) on the shear layer and on the softening plate with a hole,
 on three meshes each, with and without it: load-displacement curves and the layer's plastic strain profile.
 usage: doc/results/second_gradient_study.py BUILD_DIR WORK_DIR OUT_PREFIX   (about 10 min on 2 cores)
-writes OUT_PREFIX.csv (every run's curve) and OUT_PREFIX.png."""
+writes OUT_PREFIX.csv (every run's curve) and OUT_PREFIX.png; runs already in WORK_DIR with the same prm are reused."""
 import csv
 import math
 import os
@@ -32,6 +32,9 @@ def run(name, prm_file, edits):
     folder = os.path.join(work, name)
     text = re.sub(r"^  set folder = .*$", "  set folder = " + folder, text, flags=re.M)
     path = os.path.join(work, name + ".prm")
+    history = os.path.join(folder, "history.csv")
+    if os.path.exists(history) and os.path.exists(path) and open(path).read() == text:
+        return folder, list(csv.DictReader(open(history)))  # the same run in WORK_DIR: plotted again
     open(path, "w").write(text)
     subprocess.run(["mpirun", "-np", "2", os.path.join(build, "bin", "fe2dem"), path], env=env,
                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # D = 0 layers stop at the peak
@@ -70,7 +73,8 @@ fig, ax = plt.subplots(1, 3, figsize=(15, 4.4))
 for (d, r), (curve, _) in layer.items():
     ax[0].plot([u * 1e3 for u, _ in curve], [t / 1e3 for _, t in curve], ("-" if d != "0" else "--"),
                color="C%d" % r, label="D = %s, h/%d" % (d, 1 << r))
-ax[0].set(xlabel="top displacement [mm]", ylabel="shear stress on the top [kPa]", title="shear layer")
+ax[0].set(xlabel="top displacement [mm]", ylabel="shear stress on the top [kPa]",
+          title="shear layer (D = 0 stops at the peak)")
 ax[0].legend(fontsize=8)
 for (d, r), (_, profile) in layer.items():
     if d != "0":
@@ -78,10 +82,10 @@ for (d, r), (_, profile) in layer.items():
 mu, hs = 1e9 / 2.5, 4e8 * -1.0909e8 / (3 * 4e8 - 1.0909e8)
 half = (math.pi - math.atan(math.sqrt(-hs / mu))) * math.sqrt(1.1194e5 / -hs)
 for x in (0.5 - half, 0.5 + half):
-    ax[1].axvline(x, color="k", lw=0.8, ls=":")
+    ax[1].axvline(x, color="k", lw=0.8, ls=":", label="closed form, no imperfection" if x < 0.5 else None)
 ax[1].set(xlim=(0.25, 0.75), xlabel="y", ylabel="equivalent plastic strain (cell means)",
-          title="layer at the end, D = 1.1194e5; dotted: closed form without imperfection")
-ax[1].legend(fontsize=8)
+          title="layer at t = 0.6, D = 1.1194e5")
+ax[1].legend(fontsize=8, loc="upper right")
 for (d, r), curve in plate.items():
     ax[2].plot([u * 1e3 for u, _ in curve], [f / 1e6 for _, f in curve], ("-" if d != "0" else "--"),
                color="C%d" % (r - 2), label="D = %s, refinement %d" % (d, r))
