@@ -165,8 +165,11 @@ namespace
   template <int dim = 2>
   LayerRun run_layer(double D, unsigned halvings, double end_time)
   {
-    const std::string folder = "macro-test-output/SecondGradient.layer" + std::to_string(dim) + "d-D" +
-                               std::to_string(static_cast<long>(D)) + "-h" + std::to_string(halvings);
+    // one folder per test, run and rank count: ctest runs the tests (and macro.mpi2) in parallel
+    const auto       *test   = ::testing::UnitTest::GetInstance()->current_test_info();
+    const std::string folder = "macro-test-output/SecondGradient." + std::string(test->name()) + "-" + std::to_string(dim) +
+                               "d-D" + std::to_string(static_cast<long>(D)) + "-h" + std::to_string(halvings) + "-np" +
+                               std::to_string(dealii::Utilities::MPI::n_mpi_processes(MPI_COMM_WORLD));
     auto          p = fe2dem::testing::parse_prm(layer_prm(D, halvings, end_time, folder, dim));
     Recorded<dim> material(p.material.create<dim>(MPI_COMM_WORLD));
     const auto    summary = macro::run_quasistatic<dim>(p, material, MPI_COMM_WORLD);
