@@ -28,7 +28,8 @@ namespace fe2dem::macro
     ///   u*:      int sigma : Grad u* - lambda : Grad u*    (sigma from the material point, added elsewhere)
     ///   psi*:    int D psi_ij,k psi*_ij,k + lambda : psi*  (double stress Sigma_ijk = D psi_ij,k)
     ///   lambda*: -int lambda* : (Grad u - psi)
-    /// Its Jacobian is symmetric; the lambda block is zero (a saddle point: the direct solver).
+    /// plus the penalty beta/2 |Grad u - psi|^2 (Finite element/second gradient penalty): beta (Grad u - psi)
+    /// against Grad u* and -psi*. Its Jacobian is symmetric; the lambda block is zero (a saddle point: MUMPS).
     template <int dim>
     struct SecondGradientCell
     {
