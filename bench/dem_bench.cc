@@ -226,6 +226,11 @@ namespace
     IntegrationParameters integration;
     integration.time_step = dt, integration.density = density, integration.thickness = thickness;
     integration.local_damping = 0.2; // compaction only
+    // The peers' dt = 4.5 us is above fe2dem's estimate of the compacted packing (4.1 us: the limit of the
+    // leapfrog is about 4.7 us, doc/results/2026-12-24-time-step.md): the systems are built at a checked
+    // step and then run the peers' step with the checks off, as the peers do, to compare at equal steps.
+    IntegrationParameters build_integration = integration;
+    build_integration.time_step             = 1e-7;
 
     Packing<dim> gas;
     if (!o.gas.empty() && o.dump.empty())
@@ -244,7 +249,8 @@ namespace
         dense = read_lammps_dump(o.dump);
     if (dense.x.empty())
       {
-        System               compact(gas.cell, gas.x, gas.radius, law, integration);
+        System               compact(gas.cell, gas.x, gas.radius, law, build_integration);
+        compact.set_time_step_unchecked(dt);
         CompactionParameters cp;
         cp.target_pressure = 1e5;
         rep                = compress_isotropic(compact, cp);
@@ -262,7 +268,10 @@ namespace
       o.search_skin > 0.0 ? o.search_skin : std::max(IntegrationParameters{}.search_skin_ratio, o.skin);
     law.friction              = 0.5;
     auto sheared = [&](const Packing<dim> &packing) {
-      System system(packing.cell, packing.x, packing.radius, law, integration);
+      IntegrationParameters at_build = integration;
+      at_build.time_step             = build_integration.time_step;
+      System system(packing.cell, packing.x, packing.radius, law, at_build);
+      system.set_time_step_unchecked(dt);
       system.step(system.cell().matrix()); // settle one step so that contacts are counted
       return system;
     };
@@ -298,6 +307,15 @@ namespace
     shear.compute_forces();
     const auto d = shear.diagnostics();
     contacts /= o.steps;
+    // what the running check (the network's estimate at each new Verlet list) would add to the shear
+    const auto   t_check  = std::chrono::steady_clock::now();
+    double       estimate = 0.0;
+    for (int k = 0; k < 20; ++k)
+      estimate += shear.network_critical_time_step() / 20;
+    const unsigned long n_lists  = shear.n_rebuilds() + shear.n_refilters();
+    const unsigned long n_checks = std::min(n_lists, o.steps / 200); // at most one per 200 steps
+    const double check_share = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_check).count() / 20 *
+                               static_cast<double>(n_checks) / wall;
     const double n = static_cast<double>(shear.n_particles());
     if (o.json)
       std::printf("{\"dim\": %d, \"n_particles\": %zu, \"n_steps\": %lu, \"n_contacts_mean\": %.1f, "
@@ -306,12 +324,13 @@ namespace
                   "\"compaction_steps\": %lu, \"compaction_converged\": %s, \"packing_fraction_compacted\": %.4f, "
                   "\"coordination_compacted\": %.3f, \"pressure_compacted\": %.1f, \"shear_strain\": %.4f, "
                   "\"sigma_xy\": %.2f, \"pressure\": %.1f, \"coordination\": %.3f, \"n_rebuilds\": %lu, \"n_refilters\": %lu, "
-                  "\"preparation_seconds\": %.2f, \"n_pairs\": %zu}\n",
+                  "\"preparation_seconds\": %.2f, \"n_pairs\": %zu, \"critical_time_step_estimate\": %.4g, "
+                  "\"running_check_share\": %.4f}\n",
                   dim, shear.n_particles(), o.steps, contacts, wall, n * o.steps / wall, contacts * o.steps / wall,
                   1e9 * wall / (contacts * o.steps), rep.steps, rep.converged ? "true" : "false",
                   rep.packing_fraction, rep.coordination, rep.pressure, gamma_dot * dt * o.steps,
                   d.stress(0, 1), d.pressure, d.coordination, shear.n_rebuilds(), shear.n_refilters(), prep_seconds,
-                  shear.pairs().size());
+                  shear.pairs().size(), estimate, check_share);
     else
       {
         std::printf("compaction: %lu steps (%s), phi = %.4f, Z = %.3f, p = %.1f Pa\n", rep.steps,
@@ -322,6 +341,9 @@ namespace
                     1e9 * wall / (contacts * o.steps));
         std::printf("end: gamma = %.4f, sigma_xy = %.1f Pa, p = %.1f Pa, Z = %.3f, rebuilds %lu\n",
                     gamma_dot * dt * o.steps, d.stress(0, 1), d.pressure, d.coordination, shear.n_rebuilds());
+        std::printf("time step %.3g s (checks off, as the peers), fe2dem's estimate %.4g s; the running check "
+                    "would cost %.2f %% of the shear (%lu checks, %lu Verlet lists)\n",
+                    dt, estimate, 100 * check_share, n_checks, n_lists);
       }
     return 0;
   }

@@ -10,7 +10,8 @@ add_library(fe2dem_micro
   src/rve.cc
   src/strain_path.cc
   src/particle_output.cc
-  src/network_tangent.cc)
+  src/network_tangent.cc
+  src/time_step_limit.cc)
 target_include_directories(fe2dem_micro PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(fe2dem_micro PUBLIC fe2dem_base Eigen3::Eigen fe2dem_flags)
 # the force pass takes square roots in SIMD lanes: no errno to set (GCC keeps sqrt scalar otherwise); the

@@ -1,5 +1,6 @@
 #include <fe2dem/micro/dem_system.h>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <Eigen/SVD>
 #include <unsupported/Eigen/MatrixFunctions>
@@ -150,6 +151,17 @@ namespace fe2dem::micro
     integration_.local_damping = alpha;
   }
 
+  namespace
+  {
+    /// Central differences on q'' + 2 zeta omega q' + omega^2 q = 0 with the damping force at the
+    /// half-step velocity are stable for dt < (2/omega)(sqrt(1 + zeta^2) - zeta) (Belytschko, Liu & Moran,
+    /// Nonlinear Finite Elements for Continua and Structures, 2000, eq. 6.3.14).
+    inline double central_difference_limit(double omega2, double zeta)
+    {
+      return 2.0 / std::sqrt(omega2) * (std::sqrt(1.0 + zeta * zeta) - zeta);
+    }
+  } // namespace
+
   // Central-difference stability: dt < 2/omega_max, reduced by viscous damping to
   // dt < (2/omega_max)(sqrt(1 + beta^2) - beta) (Belytschko, Liu & Moran, Nonlinear Finite Elements
   // for Continua and Structures, 2000, eq. 6.3.14). omega_max is estimated for an isotropic contact
@@ -159,6 +171,13 @@ namespace fe2dem::micro
   // density, falls with coordination and with damping (lecture week 7, quiz on the critical time step).
   template <int dim, class Law>
   double DemSystem<dim, Law>::critical_time_step() const
+  {
+    const double network = network_critical_time_step();
+    return std::isfinite(network) ? network : prospective_critical_time_step();
+  }
+
+  template <int dim, class Law>
+  double DemSystem<dim, Law>::prospective_critical_time_step() const
   {
     std::size_t lightest = 0;
     for (std::size_t i = 1; i < p_.size(); ++i)
@@ -177,9 +196,121 @@ namespace fe2dem::micro
     double       k        = kn;
     if (Law::has_tangential(law_))
       k = std::max(k, Law::tangential_stiffness(law_, 0.5 * r, overlap) * rotation);
-    const double omega_max = std::sqrt(2.0 * z / dim * k / m);
-    const double beta      = law_.damping_ratio;
-    return 2.0 / omega_max * (std::sqrt(1.0 + beta * beta) - beta);
+    return central_difference_limit(2.0 * z / dim * k / m, law_.damping_ratio);
+  }
+
+
+  // The stability limit from each particle's own contacts (issue 29; YADE's GlobalStiffnessTimeStepper
+  // takes sqrt(m/K) per body the same way). Particle i's modes: the eigenpairs (omega^2, v) of
+  // M_i^-1/2 K_i M_i^-1/2, K_i the springs of i's contacts on its translation and rotation (normal k_n n n^T;
+  // the sticking tangential spring k_t b^T b, b = [-P_t, a_i [n]x] the contact point's tangential motion;
+  // rolling k_r P_t), each weighted by 1 + sqrt(m_i / m_j): the neighbour moving in antiphase, the
+  // off-diagonal block of i's Gershgorin row over its diagonal one (2 for equal masses: a chain's
+  // omega_max^2 = 4 k/m). The normal dashpots (c_n = 2 beta sqrt(m* k_n), same weights) damp the modes,
+  // each with zeta = v^T C~ v / (2 omega). dt_c = min over particles and modes of the central-difference
+  // limit; infinite without contacts. Checked against the linearized limit (time_step_limit.h) and the
+  // runs' own (doc/results/2026-12-24-time-step.md).
+  template <int dim, class Law>
+  double DemSystem<dim, Law>::network_critical_time_step() const
+  {
+    constexpr int nd = dim + n_rot;
+    using Block      = Eigen::Matrix<double, nd, nd>;
+    // per particle: the translation block K_uu, the rotation block K_tt (their couplings: 2D, the column
+    // sum_c w k_t a t; 3D, K_ut = -[s]x with s = sum_c w k_t a n, since b^T b has -a P_t [n]x = -a [n]x)
+    struct Springs
+    {
+      Mat<dim> uu = Mat<dim>::Zero(), dashpots = Mat<dim>::Zero();
+      Vec<dim> coupling    = Vec<dim>::Zero();
+      double   tt_diagonal = 0; // 2D only
+      Mat<3>   tt = Mat<3>::Zero(); // 3D only
+    };
+    std::vector<Springs> K(p_.size());
+    std::vector<char>    touched(p_.size(), 0);
+    const bool   tangential = Law::has_tangential(law_), rolling = Law::has_rolling(law_);
+    const double beta       = law_.damping_ratio;
+    for_each_touching([&](uint32_t i, uint32_t j, const Vec<dim> &, const Vec<dim> &n, double overlap, double r_eff) {
+      const double kn = Law::normal_stiffness(law_, r_eff, overlap);
+      const double kt = tangential ? Law::tangential_stiffness(law_, r_eff, overlap) : 0.0;
+      const double kr = rolling ? law_.rolling.k_r(kn, r_eff) : 0.0;
+      const double cn = beta > 0.0 ? 2.0 * beta * std::sqrt(kn * p_.mass[i] * p_.mass[j] / (p_.mass[i] + p_.mass[j])) : 0.0;
+      const Mat<dim> nn = n * n.transpose();
+      for (const auto &[p, q, sign] : {std::tuple{i, j, 1.0}, std::tuple{j, i, -1.0}})
+        {
+          const double w = 1.0 + std::sqrt(p_.mass[p] / p_.mass[q]);
+          const double a = p_.radius[p] - 0.5 * overlap;
+          Springs     &k = K[p];
+          touched[p]     = 1;
+          k.uu += w * (kt * Mat<dim>::Identity() + (kn - kt) * nn);
+          if (cn > 0.0)
+            k.dashpots += w * cn * nn;
+          if constexpr (dim == 2)
+            {
+              // b = [t; a], t = perp(n_p) with n_p = sign n toward the neighbour
+              k.coupling += w * kt * a * sign * Vec<2>(-n[1], n[0]);
+              k.tt_diagonal += w * (kt * a * a + kr);
+            }
+          else
+            {
+              k.coupling += w * kt * a * sign * n;
+              k.tt += w * (kt * a * a + kr) * (Mat<3>::Identity() - nn);
+            }
+        }
+    });
+    auto block_of = [&](std::size_t p) {
+      const Springs &k = K[p];
+      Block          b;
+      if constexpr (dim == 2)
+        b << k.uu(0, 0), k.uu(0, 1), k.coupling[0], k.uu(1, 0), k.uu(1, 1), k.coupling[1], k.coupling[0], k.coupling[1],
+          k.tt_diagonal;
+      else
+        {
+          const Vec<3> &c = k.coupling; // K_ut = -[c]x, K_tu = [c]x
+          Mat<3>        cx;
+          cx << 0, -c[2], c[1], c[2], 0, -c[0], -c[1], c[0], 0;
+          b << k.uu, -cx, cx, k.tt;
+        }
+      Eigen::Matrix<double, nd, 1> scale;
+      scale.template head<dim>().setConstant(std::sqrt(p_.inv_mass[p]));
+      scale.template tail<n_rot>().setConstant(std::sqrt(p_.inv_inertia[p]));
+      return Block(scale.asDiagonal() * b * scale.asDiagonal());
+    };
+    // a diagonal entry bounds the largest eigenvalue from below, so 2/sqrt(it) bounds the particle's limit
+    // from above: the eigenproblem only while that bound is below the smallest limit found
+    std::vector<std::pair<double, uint32_t>> bound;
+    bound.reserve(p_.size());
+    for (std::size_t p = 0; p < p_.size(); ++p)
+      if (touched[p])
+        {
+          double diagonal = 0.0;
+          for (int a = 0; a < dim; ++a)
+            diagonal = std::max(diagonal, K[p].uu(a, a) * p_.inv_mass[p]);
+          if constexpr (dim == 2)
+            diagonal = std::max(diagonal, K[p].tt_diagonal * p_.inv_inertia[p]);
+          else
+            diagonal = std::max(diagonal, K[p].tt.diagonal().maxCoeff() * p_.inv_inertia[p]);
+          if (diagonal > 0.0)
+            bound.emplace_back(2.0 / std::sqrt(diagonal), static_cast<uint32_t>(p));
+        }
+    std::sort(bound.begin(), bound.end());
+    double critical = std::numeric_limits<double>::infinity();
+    for (const auto &[upper, p] : bound)
+      {
+        if (upper >= critical)
+          break;
+        Eigen::SelfAdjointEigenSolver<Block> eig;
+        if constexpr (nd == 3)
+          eig.computeDirect(block_of(p));
+        else
+          eig.compute(block_of(p));
+        for (int m = 0; m < nd; ++m) // every mode of the particle, each with its own damping
+          if (const double omega2 = eig.eigenvalues()[m]; omega2 > 0.0)
+            {
+              const Eigen::Matrix<double, dim, 1> v = eig.eigenvectors().col(m).template head<dim>();
+              const double zeta = beta > 0.0 ? p_.inv_mass[p] * v.dot(K[p].dashpots * v) / (2.0 * std::sqrt(omega2)) : 0.0;
+              critical = std::min(critical, central_difference_limit(omega2, zeta));
+            }
+      }
+    return critical;
   }
 
   template <int dim, class Law>
@@ -712,6 +843,31 @@ namespace fe2dem::micro
           rebuild_neighbor_list();
         else
           refilter_verlet_list();
+        check_running_time_step();
+      }
+  }
+
+  // The check as the network changes (issue 29): compaction stiffens Hertz contacts and adds contacts,
+  // so the limit of the built state does not hold for the whole run. At the first new Verlet list
+  // 200 steps or more after the last check (1 % of a shear's time, fe2dem-bench-dem), a time step above
+  // the network's estimate itself (no safety factor: the estimate sits below the runs' limit,
+  // doc/results/2026-12-24-time-step.md) stops the run before it goes unstable.
+  template <int dim, class Law>
+  void DemSystem<dim, Law>::check_running_time_step()
+  {
+    if (time_step_unchecked_ || steps_ < last_running_check_ + 200)
+      return;
+    last_running_check_ = steps_;
+    const double critical = network_critical_time_step();
+    if (integration_.time_step > critical)
+      {
+        const Diagnostics<dim> d = diagnostics();
+        std::ostringstream     msg;
+        msg << "the contact network has become too stiff for 'time step' = " << integration_.time_step
+            << " s: its critical time step estimate is " << critical << " s at step " << steps_ << " (t = " << time_
+            << " s, " << d.n_contacts << " contacts, largest overlap " << d.max_overlap_ratio
+            << " of r*); lower 'time step' below " << integration_.time_step_safety * critical << " s";
+        throw SimulationError(msg.str());
       }
   }
 

@@ -202,7 +202,7 @@ head -5 "$root/prm/rve/shear_then_turn_2d.csv" > "$work/held.csv"
 for k in 1 2 3 4; do sed -n 5p "$root/prm/rve/shear_then_turn_2d.csv" >> "$work/held.csv"; done
 sed -e "s|$root/prm/rve/shear_then_turn_2d.csv|$work/held.csv|" -e "s|$work/turn|$work/held|" "$work/turn.prm" > "$work/held.prm"
 sed -e 's/set dimension           = 2/set dimension = 3/' -e 's/set program               = deformation path/set program = rotation\n  set rotation axis = 1, 2, 2\n  set increments = 2/' \
-    -e 's/set thickness = 2e-3//' -e "s|$work/turn|$work/rot3|" "$work/turn.prm" > "$work/rot3.prm"
+    -e 's/set thickness = 2e-3//' -e 's/set time step = 4.5e-6/set time step = 3e-6/' -e "s|$work/turn|$work/rot3|" "$work/turn.prm" > "$work/rot3.prm"
 sed -e 's/set rotation axis = 1, 2, 2/set rotation axis = 1, 2, 2\n  set rotation angle = 0/' -e "s|$work/rot3|$work/rot3_0|" "$work/rot3.prm" > "$work/rot3_0.prm"
 for case in turn held rot3 rot3_0; do
   "$exe" "$work/$case.prm" > "$work/$case.txt" 2>&1 || fail "$case: $(tail -3 "$work/$case.txt")"

@@ -29,7 +29,8 @@ done <<'CASES'
 friction 0|s/set friction             = 0.5/set friction = 0/|0|done in
 friction 10|s/set friction             = 0.5/set friction = 10/|0|done in
 k_t = 0|s/set tangential stiffness = 5e4/set tangential stiffness = 0/|0|done in
-k_t = k_n|s/set tangential stiffness = 5e4/set tangential stiffness = 1e5/|1|parameter 'time step' = 4.5e-06 s is above the critical time step estimate
+k_t = k_n|s/set tangential stiffness = 5e4/set tangential stiffness = 1e5/|0|done in
+k_n x 4|s/set normal stiffness     = 1e5/set normal stiffness = 4e5/;s/set tangential stiffness = 5e4/set tangential stiffness = 2e5/|1|parameter 'time step' = 4.5e-06 s is above the critical time step estimate
 kappa 10|s/set normal stiffness     = 1e5/set normal stiffness = 2e3/;s/set tangential stiffness = 5e4/set tangential stiffness = 1e3/|0|done in
 kappa 1e6|s/set normal stiffness     = 1e5/set normal stiffness = 2e8/;s/set tangential stiffness = 5e4/set tangential stiffness = 1e8/;s/set time step = 4.5e-6/set time step = 1e-7/;s/set seed                = 1/set seed = 1\n  set gas packing fraction = 0.45/;s/set target pressure = 1e5/set target pressure = 1e5\n  set maximum steps = 400000/|3|above 0.001 (particles still moving
 radius ratio 10|s/set minimum radius      = 0.9e-3/set minimum radius = 0.2e-3/;s/set maximum radius      = 1.1e-3/set maximum radius = 2e-3\n  set gas packing fraction = 0.1/;s/set time step = 4.5e-6/set time step = 6e-7/|0|done in

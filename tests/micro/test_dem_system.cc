@@ -1,6 +1,7 @@
 // The engine as a whole: stresses of hand-computable arrangements, kinematics of the cell,
 // conservation laws, contact histories through list rebuilds, energy balance, error reports.
 #include "test_helpers.h"
+#include <fe2dem/micro/time_step_limit.h>
 
 #include <gtest/gtest.h>
 
@@ -577,12 +578,11 @@ TEST(Failures, NonFiniteStateIsReportedWithStepAndParticle)
 
 TEST(Failures, UnstableTimeStepEndsInARunawayReportNotInNaN)
 {
-  // With the time-step check defeated (coordination estimate 0.01) a dense packing at 4x the stable
-  // step blows up; the run must stop with a report before any non-finite number appears.
+  // With the time-step checks off (as the stability study does) a dense packing at 4x the stable step
+  // blows up; the run must stop with a report before any non-finite number appears.
   Packing<2> p = lattice_gas<2>(400, 0.9e-3, 1.1e-3, 0.6, 4, 2e-3);
-  IntegrationParameters ip = integration(3.6e-5, 2e-3);
-  ip.coordination_estimate = 0.01, ip.time_step_safety = 1.0;
-  DemSystem<2, LinearSpringDashpot> s(p.cell, p.x, p.radius, frictionless(), ip);
+  DemSystem<2, LinearSpringDashpot> s(p.cell, p.x, p.radius, frictionless(), integration(1e-6, 2e-3));
+  s.set_time_step_unchecked(3.6e-5);
   Random rng(2);
   for (std::size_t i = 0; i < s.n_particles(); ++i)
     s.particles().v[i] = Vec<2>(rng.uniform(-0.5, 0.5), rng.uniform(-0.5, 0.5));
@@ -631,7 +631,7 @@ TEST(Failures, TheCriticalTimeStepEstimateIsConservativeAndInstabilityIsReported
   // the run stops with the runaway named, never a NaN written
   EXPECT_EQ(compaction_at<2>(0.9), "");
   EXPECT_EQ(compaction_at<3>(0.9), "");
-  for (const std::string report : {compaction_at<2>(2.0), compaction_at<3>(2.0)})
+  for (const std::string &report : {compaction_at<2>(2.0), compaction_at<3>(2.0)})
     EXPECT_NE(report.find("runaway kinetic energy"), std::string::npos) << report;
 }
 
@@ -646,4 +646,97 @@ TEST(SceneFeatures, FrictionlessScenesDoNotIntegrateRotations)
     s.step(s.cell().matrix());
   for (std::size_t i = 0; i < s.n_particles(); ++i)
     EXPECT_EQ(s.particles().omega[i], 1.0);
+}
+
+TEST(TimeStep, TheNetworkEstimateIsExactOnASquareLattice)
+{
+  // frictionless disks on a square lattice, 4 contacts each: the fastest mode moves neighbours along a
+  // row in antiphase, omega_max^2 = 4 k/m, dt_c = 2/omega_max = sqrt(m/k); the network's estimate and
+  // the linearized limit both give it
+  const double r = 1e-3, L = 2 * r * (1 - 1e-3), kn = 1e5, thickness = 2e-3;
+  Packing<2>   p;
+  p.cell = PeriodicCell<2>(4 * L * Mat<2>::Identity());
+  for (int a = 0; a < 4; ++a)
+    for (int b = 0; b < 4; ++b)
+      p.x.push_back(Vec<2>((a + 0.5) * L, (b + 0.5) * L)), p.radius.push_back(r);
+  const DemSystem<2, LinearSpringDashpot> s(p.cell, p.x, p.radius, frictionless(kn), integration(1e-7, thickness));
+  const double m = 2650.0 * M_PI * r * r * thickness;
+  EXPECT_NEAR(s.network_critical_time_step(), std::sqrt(m / kn), 1e-8 * std::sqrt(m / kn)); // Eigen's direct 3 x 3
+  EXPECT_NEAR(linearized_critical_time_step(s), std::sqrt(m / kn), 1e-9 * std::sqrt(m / kn));
+  EXPECT_EQ(s.critical_time_step(), s.network_critical_time_step());
+}
+
+TEST(TimeStep, TheNetworkEstimateIsBelowTheLinearizedLimitAndClose)
+{
+  // random frictional packings, every contact's spring sticking, no dashpots (the linearized limit is
+  // then exact): the estimate is conservative, by less than the 25 % that a 0.9 safety factor and a
+  // running check need (doc/results/2026-12-24-time-step.md: 10-19 %)
+  auto check = [](auto s, const char *name) {
+    auto law          = s.law_parameters();
+    law.damping_ratio = 0.0;
+    s.set_law_parameters(law);
+    const double estimate = s.network_critical_time_step(), limit = linearized_critical_time_step(s);
+    EXPECT_LE(estimate, limit) << name;
+    EXPECT_GT(estimate, limit / 1.25) << name;
+  };
+  check(dense_packing<2>(150, 1e5, 0.5, 31), "2D");
+  check(dense_packing<3>(100, 1e5, 0.5, 31), "3D");
+}
+
+namespace
+{
+  /// Hertz-Mindlin spheres prepared at 100 kPa, then servo-compacted to 1 MPa at dt = ratio x the
+  /// estimate of the prepared state: what stopped the run (with the running check or with none), "" if
+  /// nothing did; energy_created: the balance's residual over the energy supplied.
+  std::string hertz_compaction_at(double ratio, bool running_check, double &energy_created)
+  {
+    Packing<3> gas = lattice_gas<3>(100, 0.9e-3, 1.1e-3, 0.3, 5);
+    HertzMindlin::Parameters law;
+    law.youngs_modulus = 1e8, law.poisson_ratio = 0.25, law.friction = 0.0;
+    IntegrationParameters ip = integration(1e-7);
+    ip.local_damping = 0.2, ip.track_energy = true;
+    DemSystem<3, HertzMindlin> s(gas.cell, gas.x, gas.radius, law, ip);
+    s.set_time_step_unchecked(0.3 * s.critical_time_step());
+    CompactionParameters cp;
+    cp.target_pressure = 1e5;
+    compress_isotropic(s, cp);
+    s.compute_forces();
+    s.set_time_step_unchecked(0.3 * s.critical_time_step());
+    law.friction = 0.5;
+    s.set_law_parameters(law);
+    s.set_local_damping(0.0);
+    s.zero_velocities();
+    s.compute_forces();
+    s.set_time_step_unchecked(ratio * s.critical_time_step(), running_check);
+    s.reset_energy_balance();
+    std::string what;
+    try
+      {
+        cp.target_pressure = 1e6, cp.max_steps = 20000;
+        compress_isotropic(s, cp);
+      }
+    catch (const SimulationError &e)
+      {
+        what = e.what();
+      }
+    const EnergyBalance e = s.energy_balance();
+    energy_created        = -e.residual() / (e.initial + std::abs(e.boundary_work));
+    return what;
+  }
+} // namespace
+
+TEST(Failures, ARunThatStiffensPastItsTimeStepIsStoppedBeforeItCreatesEnergy)
+{
+  // Hertz contacts stiffen under compaction (k ~ p^1/3): 0.95 x the estimate of the prepared state goes
+  // unstable on the way to 1 MPa without a report of the engine's own (energy is created, the kinetic
+  // energy stays below the runaway threshold); the running check stops it, naming the cause
+  double created = 0;
+  EXPECT_EQ(hertz_compaction_at(0.95, false, created), "");
+  EXPECT_GT(created, 0.05) << "the unchecked run should create energy";
+  const std::string report = hertz_compaction_at(0.95, true, created);
+  EXPECT_NE(report.find("too stiff for 'time step'"), std::string::npos) << report;
+  EXPECT_LT(created, 1e-2) << report;
+  // at half the estimate it runs through, checked, and the energy balances
+  EXPECT_EQ(hertz_compaction_at(0.5, true, created), "");
+  EXPECT_LT(std::abs(created), 1e-2);
 }

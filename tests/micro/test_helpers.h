@@ -56,7 +56,8 @@ namespace fe2dem::micro::testing
     Packing<dim> gas       = lattice_gas<dim>(n, 0.9e-3, 1.1e-3, dim == 2 ? 0.4 : 0.3, seed, thickness);
     LinearSpringDashpot::Parameters law;
     law.kn = 1e5, law.kt = 5e4, law.damping_ratio = 0.2, law.friction = compaction_friction;
-    IntegrationParameters ip = integration(4.5e-6, thickness);
+    // 3D: below 0.9 x the network's estimate of the compacted packing (4.4e-6 s with these dashpots)
+    IntegrationParameters ip = integration(dim == 2 ? 4.5e-6 : 3.5e-6, thickness);
     ip.local_damping         = 0.2;
     ip.track_energy          = energy;
     DemSystem<dim, LinearSpringDashpot> system(gas.cell, gas.x, gas.radius, law, ip);

@@ -247,7 +247,10 @@ TEST(Rve, AFailedTrialIsReportedAndCannotBeCommitted)
   strain << 0.0, 3.0, 3.0, 0.0; // shears a 30-disk cell far beyond its perpendicular width
   const auto response = rve.apply_strain(strain);
   EXPECT_EQ(response.status, RveStatus::failed);
-  EXPECT_NE(response.message.find("too thin"), std::string::npos) << response.message;
+  // the cell grows too thin, or its overlaps (2.6 r* on the way) too stiff for the time step first
+  EXPECT_TRUE(response.message.find("too thin") != std::string::npos ||
+              response.message.find("too stiff for 'time step'") != std::string::npos)
+    << response.message;
   EXPECT_TRUE(response.stress.allFinite());
   EXPECT_THROW(rve.commit(), SimulationError);
   rve.rollback();

@@ -136,9 +136,14 @@ namespace fe2dem::micro
     void                       set_law_parameters(const LawParameters &law);
     const IntegrationParameters &integration_parameters() const { return integration_; }
     void                       set_local_damping(double alpha);
-    /// Sets the time step WITHOUT the critical time step check: for the stability study of issue 29 only
-    /// (bench/time_step_stability.cc, which says so in its output); runs use the checked parameter.
-    void set_time_step_unchecked(double dt) { integration_.time_step = dt; }
+    /// Sets the time step WITHOUT the check against the estimate, and without the running check unless
+    /// asked: for the stability study of issue 29 and the peers' benchmark case only (bench/, which say so
+    /// in their output); runs use the checked parameter.
+    void set_time_step_unchecked(double dt, bool running_check = false)
+    {
+      integration_.time_step = dt;
+      time_step_unchecked_   = !running_check;
+    }
     /// Velocity gradient applied over the last step (H_{n+1} - H_n) H_{n+1/2}^{-1} / dt.
     const Mat<dim>            &velocity_gradient() const { return L_; }
 
@@ -174,8 +179,13 @@ namespace fe2dem::micro
     /// is force per unit length divided by the thickness).
     double rve_volume() const { return cell_.volume() * (dim == 2 ? integration_.thickness : 1.0); }
 
-    /// Critical time step estimate for the current contacts (see dem_system.cc for the formula).
+    /// Critical time step estimate: the network's with contacts, the prospective one without.
     double critical_time_step() const;
+    /// The estimate from each particle's own contacts (see dem_system.cc); infinite without contacts.
+    double network_critical_time_step() const;
+    /// The estimate for a packing about to form contacts: an isotropic network of coordination
+    /// max(2 dim + 1, Z), the lightest particle, the stiffest spring (see dem_system.cc).
+    double prospective_critical_time_step() const;
 
     /// Zeroes all velocities (translational and angular fluctuations).
     void zero_velocities();
@@ -244,6 +254,10 @@ namespace fe2dem::micro
     template <class F>
     void integrate(const Mat<dim> &H_next);
     void check_finite_and_bounded() const;
+    /// Throws SimulationError when the time step exceeds the network's estimate (at new Verlet lists).
+    void          check_running_time_step();
+    bool          time_step_unchecked_ = false; ///< set_time_step_unchecked: no running check either (a study)
+    unsigned long last_running_check_  = 0;     ///< step of the last running check (not state: a schedule)
     /// p_.x, p_.v, p_.force, p_.torque from the packed copies, when these are newer.
     void sync_particles() const;
     /// The packed copies (positions, velocities, last forces) from p_, when p_ is newer.
