@@ -37,10 +37,11 @@ namespace fe2dem::coupling
   } // namespace
 
   template <int dim, class Law>
-  DemPoint<dim, Law>::DemPoint(const Rve<dim, Law> &rve)
+  DemPoint<dim, Law>::DemPoint(const Rve<dim, Law> &rve, bool stress_free_when_apart)
     : rve_(rve)
     , setup_law_(rve.committed().law_parameters())
     , setup_integration_(rve.committed().integration_parameters())
+    , stress_free_when_apart_(stress_free_when_apart)
   {}
 
   template <int dim, class Law>
@@ -65,7 +66,15 @@ namespace fe2dem::coupling
                                                           : MaterialStatus::failed;
     a.message = r.message;
     a.work    = static_cast<double>(r.steps);
-    if (a.status != MaterialStatus::failed && came_apart(r.diagnostics))
+    if (a.status != MaterialStatus::failed && came_apart(r.diagnostics) && stress_free_when_apart_)
+      {
+        // the documented rule `when the packing comes apart = stress free`: no network, no stress
+        a.stress  = Tensor2<dim>{};
+        a.status  = MaterialStatus::converged;
+        a.apart   = true;
+        a.message = "the RVE came apart: answered stress free";
+      }
+    else if (a.status != MaterialStatus::failed && came_apart(r.diagnostics))
       {
         // A packing that came apart carries no stress: never average a zero in silently.
         a.status  = MaterialStatus::failed;
@@ -324,9 +333,9 @@ namespace fe2dem::coupling
             {
               // Used once: not cached, the point holds the only copy.
               seed = p.seed + 1000 * (1 + mix(id.cell * 64 + id.q) % 1000000007ull);
-              return DemPoint<dim, Law>(prepare<dim, Law>(p, law, seed, states));
+              return DemPoint<dim, Law>(prepare<dim, Law>(p, law, seed, states), p.apart_stress_free);
             }
-          return DemPoint<dim, Law>(get(seed));
+          return DemPoint<dim, Law>(get(seed), p.apart_stress_free);
         };
       };
       PoolParameters pool = p.pool;

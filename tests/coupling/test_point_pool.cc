@@ -115,6 +115,16 @@ namespace
     MPI_Allreduce(&worst, &global, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
     return global;
   }
+
+  /// A pool's step statistics by name (the call resets them).
+  template <class Pool>
+  std::map<std::string, double> statistics(Pool &pool)
+  {
+    std::map<std::string, double> s;
+    for (const auto &[name, value] : pool.step_statistics())
+      s[name] = value;
+    return s;
+  }
 } // namespace
 
 TEST(PointPool, FiniteDifferenceTangentConvergesAtTheExpectedOrder)
@@ -428,6 +438,48 @@ TEST(DemPoint, APackingWithoutALoadBearingNetworkHasComeApart)
   EXPECT_NE(answer.message.find("came apart"), std::string::npos) << answer.message;
 }
 
+TEST(PointPool, APackingThatCameApartAnswersStressFreeWhereTheRuleSaysSoAndIsCounted)
+{
+  // `when the packing comes apart = stress free`: the opened packing answers sigma = 0, converged, with
+  // a zero tangent and no probes, counted as points_apart, and the pool commits it; by default the
+  // same request fails (the step is cut back)
+  using Law    = fe2dem::micro::LinearSpringDashpot;
+  auto packing = fe2dem::micro::testing::dense_packing<2>(100, 1e5, 0.5, 7);
+  packing.compute_forces();
+  const fe2dem::micro::Rve<2, Law> rve(packing, fe2dem::micro::RveParameters{});
+  auto make_pool = [&](bool stress_free) {
+    PoolParameters p;
+    p.strategy = TangentStrategy::full_newton;
+    auto pool  = std::make_unique<PointPool<2, DemPoint<2, Law>>>(
+      MPI_COMM_WORLD, [&, stress_free](const MaterialPointId &) { return DemPoint<2, Law>(rve, stress_free); }, p,
+      "dem rve (pool)");
+    pool->setup(local_ids(1));
+    return pool;
+  };
+  const auto                      ids = local_ids(1);
+  const Tensor2<2>                opened{0.01, 0, 0, 0.01};
+  std::vector<MaterialRequest<2>> requests{{ids[0], opened}};
+  std::vector<MaterialResponse<2>> answers;
+  auto strict = make_pool(false);
+  strict->evaluate(requests, true, answers);
+  EXPECT_EQ(answers[0].status, MaterialStatus::failed);
+  EXPECT_NE(answers[0].message.find("came apart"), std::string::npos) << answers[0].message;
+  EXPECT_EQ(statistics(*strict).at("points_apart"), 0.0);
+  auto free = make_pool(true);
+  free->evaluate(requests, true, answers);
+  ASSERT_EQ(answers[0].status, MaterialStatus::converged) << answers[0].message;
+  for (double v : answers[0].stress)
+    EXPECT_EQ(v, 0.0);
+  for (double v : answers[0].tangent)
+    EXPECT_EQ(v, 0.0);
+  const auto s = statistics(*free);
+  EXPECT_EQ(s.at("points_apart"), n_ranks());
+  EXPECT_EQ(s.at("tangent_probes"), 0.0);
+  free->commit(); // the gas is the committed state
+  free->evaluate(requests, false, answers);
+  EXPECT_EQ(answers[0].status, MaterialStatus::converged);
+}
+
 TEST(DemPoint, AStateMovedAsBytesContinuesBitwise)
 {
   using Point = DemPoint<2, fe2dem::micro::LinearSpringDashpot>;
@@ -577,12 +629,6 @@ TEST(PointPool, AQuietPointIsAnsweredByItsNetworkAndRunOnceAtCommit)
       MPI_COMM_WORLD, [&](const MaterialPointId &) { return DemPoint<2, Law>(rve); }, p, "dem rve (pool)");
     pool->setup(local_ids(1));
     return pool;
-  };
-  auto statistics = [](PointPool<2, DemPoint<2, Law>> &pool) {
-    std::map<std::string, double> s;
-    for (const auto &[name, value] : pool.step_statistics())
-      s[name] = value;
-    return s;
   };
   auto quiet = make_pool(true, 1e-2), plain = make_pool(false, 1e-2), strict = make_pool(true, 1e-12);
   const auto ids = local_ids(1);

@@ -31,6 +31,7 @@ namespace fe2dem::coupling
     unsigned    seed = 1;
     double      preparation_pressure = 1e5, compaction_friction = 0, compaction_damping = 0.2;
     double      loading_damping = 0.1;
+    bool        apart_stress_free = false; ///< when the packing comes apart: stress free (else cut back)
 
     micro::ContactLawParameters             contact_law; ///< the law and its parameters
     micro::IntegrationParameters            integration;
@@ -46,7 +47,9 @@ namespace fe2dem::coupling
   class DemPoint
   {
   public:
-    explicit DemPoint(const micro::Rve<dim, Law> &rve);
+    /// stress_free_when_apart: a packing that came apart answers sigma = 0, PointAnswer::apart (else
+    /// the answer fails).
+    explicit DemPoint(const micro::Rve<dim, Law> &rve, bool stress_free_when_apart = false);
 
     /// Finite strain: apply and probe take H = F - I (the cell driven to F H0 along a constant velocity
     /// gradient, micro::Rve::apply_deformation) and answer P = J sigma F^-T.
@@ -96,6 +99,7 @@ namespace fe2dem::coupling
     micro::IntegrationParameters setup_integration_;
     double               trial_steps_ = 0, committed_steps_ = 0;
     bool                 finite_strain_ = false;
+    bool                 stress_free_when_apart_ = false;
     /// the committed state's elastic network, built at the first quiet_answer after a commit
     mutable std::shared_ptr<const micro::ElasticNetwork<dim>> network_;
   };

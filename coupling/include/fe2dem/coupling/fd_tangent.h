@@ -252,6 +252,8 @@ namespace fe2dem::coupling
       ++stats.probes;
       return a;
     };
+    // a probe that came apart (answered stress free) is no point of the tangent's curve: as a failed one
+    auto failed = [](const auto &a) { return a.status == MaterialStatus::failed || a.apart; };
     for (const auto &[k, l] : finite ? gradient_directions<dim>() : strain_directions<dim>())
       {
         int tries = 0; // probes of h, h/8, h/64
@@ -260,13 +262,13 @@ namespace fe2dem::coupling
             const Tensor2<dim> d    = direction_of(k, l, h);
             const auto         plus = probe(d, 1.0);
             const bool central = scheme == FiniteDifference::central;
-            if (plus.status != MaterialStatus::failed && !central)
+            if (!failed(plus) && !central)
               {
                 set_column(C, k, l, plus.stress, stress, h);
                 break;
               }
             const auto minus = probe(d, -1.0);
-            if (plus.status == MaterialStatus::failed && minus.status == MaterialStatus::failed)
+            if (failed(plus) && failed(minus))
               {
                 one_sided = true;
                 if (tries < 2)
@@ -274,9 +276,9 @@ namespace fe2dem::coupling
                 ++stats.one_sided;
                 return point.affine_tangent();
               }
-            if (plus.status == MaterialStatus::failed)
+            if (failed(plus))
               set_column(C, k, l, stress, minus.stress, h), one_sided = true;
-            else if (minus.status == MaterialStatus::failed)
+            else if (failed(minus))
               set_column(C, k, l, plus.stress, stress, h), one_sided = true;
             else
               {

@@ -92,6 +92,7 @@ namespace fe2dem::coupling
     MaterialStatus status = MaterialStatus::converged;
     std::string    message;
     double         work = 0; ///< e.g. DEM steps
+    bool           apart = false; ///< a DEM packing that came apart, answered stress free (no tangent)
   };
 
   /// Collective in distributed implementations: every rank calls every member in the same order.

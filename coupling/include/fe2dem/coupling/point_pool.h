@@ -414,17 +414,18 @@ namespace fe2dem::coupling
       double sum[2], max[4];
       MPI_Allreduce(local, sum, 2, MPI_DOUBLE, MPI_SUM, comm_);
       MPI_Allreduce(local, max, 4, MPI_DOUBLE, MPI_MAX, comm_);
-      double counts_local[10] = {stats_.evaluations, stats_.probes,   stats_.not_converged, stats_.one_sided,
+      double counts_local[11] = {stats_.evaluations, stats_.probes,   stats_.not_converged, stats_.one_sided,
                                  stats_.migrated,    stats_.raised,   stats_.relaxed,       stats_.relaxed_fallbacks,
-                                 stats_.quiet,       stats_.quiet_violations};
-      double counts[10];
-      MPI_Allreduce(counts_local, counts, 10, MPI_DOUBLE, MPI_SUM, comm_);
+                                 stats_.quiet,       stats_.quiet_violations, stats_.apart};
+      double counts[11];
+      MPI_Allreduce(counts_local, counts, 11, MPI_DOUBLE, MPI_SUM, comm_);
       stats_ = Statistics{};
       const double mean_seconds = sum[1] / n_ranks_;
       return {{parameters_.work_name, sum[0]},
               {"point_evaluations", counts[0]},
               {"tangent_probes", counts[1]},
               {"points_not_converged", counts[2]},
+              {"points_apart", counts[10]},
               {"one_sided_tangents", counts[3]},
               {"raised_tangents", counts[5]},
               {"relaxed_tangents", counts[6]},
@@ -535,6 +536,7 @@ namespace fe2dem::coupling
       double migrated = 0; ///< points sent to another rank by rebalance()
       double relaxed = 0, relaxed_fallbacks = 0; ///< relaxed tangents given, and probed instead (none there)
       double quiet = 0, quiet_violations = 0; ///< trials answered quietly, commits whose DEM answer differed
+      double apart = 0; ///< answers of packings that came apart, stress free (DemRveParameters::apart_stress_free)
     };
 
     /// A new point with the pool's kinematics.
@@ -687,6 +689,11 @@ namespace fe2dem::coupling
         ++stats_.not_converged;
       const bool wants_tangent = request.need_tangent != TangentRequest::none;
       bool answered = false;
+      if (a.apart) // a packing that came apart, answered stress free: no stiffness, no probes
+        {
+          ++stats_.apart;
+          w.tangent = Tensor4<dim>{}, answered = true;
+        }
       if constexpr (has_quiet_answer<Point>::value)
         if (wants_tangent && parameters_.skip_quiet_points)
           {
