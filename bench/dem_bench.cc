@@ -313,7 +313,7 @@ namespace
     for (int k = 0; k < 20; ++k)
       estimate += shear.network_critical_time_step() / 20;
     const unsigned long n_lists  = shear.n_rebuilds() + shear.n_refilters();
-    const unsigned long n_checks = std::min(n_lists, o.steps / 200); // at most one per 200 steps
+    const unsigned long n_checks = std::min(n_lists, o.steps / System::running_check_interval);
     const double check_share = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_check).count() / 20 *
                                static_cast<double>(n_checks) / wall;
     const double n = static_cast<double>(shear.n_particles());

@@ -274,28 +274,36 @@ namespace fe2dem::micro
       scale.template tail<n_rot>().setConstant(std::sqrt(p_.inv_inertia[p]));
       return Block(scale.asDiagonal() * b * scale.asDiagonal());
     };
-    // a diagonal entry bounds the largest eigenvalue from below, so 2/sqrt(it) bounds the particle's limit
-    // from above: the eigenproblem only while that bound is below the smallest limit found
+    // a lower bound of each particle's limit: with [A_uu B; B^T A_tt] = A, omega^2 <= w2 = (a + t)/2 +
+    // sqrt(((a - t)/2)^2 + |B|^2) (a, t the blocks' largest eigenvalues; |B| = |coupling| / sqrt(m I)) and
+    // omega zeta <= c = tr C~ / 2, so 2/omega (sqrt(1 + zeta^2) - zeta) = 2/(sqrt(omega^2 + (omega zeta)^2)
+    // + omega zeta) >= 2/(sqrt(w2 + c^2) + c): the eigenproblem only while that is below the least limit
+    auto largest = [](const auto &M) {
+      Eigen::SelfAdjointEigenSolver<std::decay_t<decltype(M)>> eig;
+      eig.computeDirect(M, Eigen::EigenvaluesOnly);
+      return eig.eigenvalues().maxCoeff();
+    };
     std::vector<std::pair<double, uint32_t>> bound;
     bound.reserve(p_.size());
     for (std::size_t p = 0; p < p_.size(); ++p)
       if (touched[p])
         {
-          double diagonal = 0.0;
-          for (int a = 0; a < dim; ++a)
-            diagonal = std::max(diagonal, K[p].uu(a, a) * p_.inv_mass[p]);
-          if constexpr (dim == 2)
-            diagonal = std::max(diagonal, K[p].tt_diagonal * p_.inv_inertia[p]);
-          else
-            diagonal = std::max(diagonal, K[p].tt.diagonal().maxCoeff() * p_.inv_inertia[p]);
-          if (diagonal > 0.0)
-            bound.emplace_back(2.0 / std::sqrt(diagonal), static_cast<uint32_t>(p));
+          const Springs &k = K[p];
+          const double   a = largest(k.uu) * p_.inv_mass[p];
+          double         t = k.tt_diagonal * p_.inv_inertia[p];
+          if constexpr (dim == 3)
+            t = largest(k.tt) * p_.inv_inertia[p];
+          const double B2 = k.coupling.squaredNorm() * p_.inv_mass[p] * p_.inv_inertia[p];
+          const double w2 = 0.5 * (a + t) + std::sqrt(0.25 * (a - t) * (a - t) + B2);
+          const double c  = 0.5 * k.dashpots.trace() * p_.inv_mass[p];
+          if (w2 > 0.0)
+            bound.emplace_back(2.0 / (std::sqrt(w2 + c * c) + c), static_cast<uint32_t>(p));
         }
     std::sort(bound.begin(), bound.end());
     double critical = std::numeric_limits<double>::infinity();
-    for (const auto &[upper, p] : bound)
+    for (const auto &[lower, p] : bound)
       {
-        if (upper >= critical)
+        if (lower >= critical)
           break;
         Eigen::SelfAdjointEigenSolver<Block> eig;
         if constexpr (nd == 3)
@@ -849,13 +857,13 @@ namespace fe2dem::micro
 
   // The check as the network changes (issue 29): compaction stiffens Hertz contacts and adds contacts,
   // so the limit of the built state does not hold for the whole run. At the first new Verlet list
-  // 200 steps or more after the last check (1 % of a shear's time, fe2dem-bench-dem), a time step above
+  // 1000 steps or more after the last check (2 % of a shear's time, fe2dem-bench-dem), a time step above
   // the network's estimate itself (no safety factor: the estimate sits below the runs' limit,
   // doc/results/2026-12-24-time-step.md) stops the run before it goes unstable.
   template <int dim, class Law>
   void DemSystem<dim, Law>::check_running_time_step()
   {
-    if (time_step_unchecked_ || steps_ < last_running_check_ + 200)
+    if (time_step_unchecked_ || steps_ < last_running_check_ + running_check_interval)
       return;
     last_running_check_ = steps_;
     const double critical = network_critical_time_step();

@@ -258,6 +258,12 @@ namespace fe2dem::micro
     void          check_running_time_step();
     bool          time_step_unchecked_ = false; ///< set_time_step_unchecked: no running check either (a study)
     unsigned long last_running_check_  = 0;     ///< step of the last running check (not state: a schedule)
+
+  public:
+    /// Steps between two running checks of the time step, at least (dem_system.cc).
+    static constexpr unsigned long running_check_interval = 1000;
+
+  private:
     /// p_.x, p_.v, p_.force, p_.torque from the packed copies, when these are newer.
     void sync_particles() const;
     /// The packed copies (positions, velocities, last forces) from p_, when p_ is newer.
