@@ -66,16 +66,17 @@ namespace fe2dem::coupling
                                                           : MaterialStatus::failed;
     a.message = r.message;
     a.work    = static_cast<double>(r.steps);
-    if (a.status != MaterialStatus::failed && came_apart(r.diagnostics) && stress_free_when_apart_)
+    if (a.status != MaterialStatus::failed && came_apart(r.diagnostics))
       {
-        // the documented rule `when the packing comes apart = stress free`: no network, no stress
-        a.stress  = Tensor2<dim>{};
-        a.status  = MaterialStatus::converged;
-        a.apart   = true;
-        a.message = "the RVE came apart: answered stress free";
-      }
-    else if (a.status != MaterialStatus::failed && came_apart(r.diagnostics))
-      {
+        if (stress_free_when_apart_)
+          {
+            // the documented rule `when the packing comes apart = stress free`: no network, no stress
+            a.stress  = Tensor2<dim>{};
+            a.status  = MaterialStatus::converged;
+            a.apart   = true;
+            a.message = "the RVE came apart: answered stress free";
+            return a;
+          }
         // A packing that came apart carries no stress: never average a zero in silently.
         a.status  = MaterialStatus::failed;
         a.message = r.diagnostics.n_contacts == 0
