@@ -81,6 +81,15 @@ DRIVING = {
     "time step / 2": {("Material", "DEM RVE", "Integration", "time step"): "2.25e-6",
                       "reference rve": {("Integration", "time step"): "2.25e-6"}},
 }
+# Each Newton trial continued from the last one (issue 25, 2): the corrections cost as their size
+CONTINUED = {
+    "inertial number 5e-4 + last trial": dem(loading_inertial_number="5e-4", trial_start="last trial"),
+    "relaxed + inertial number 5e-4": dem(tangent="relaxed", loading_inertial_number="5e-4"),
+    "relaxed + inertial number 5e-4 + last trial": dem(tangent="relaxed", loading_inertial_number="5e-4",
+                                                       trial_start="last trial"),
+    "relaxed + loading rate 1/s + last trial": dem(tangent="relaxed", loading_strain_rate="1",
+                                                   trial_start="last trial"),
+}
 
 CASES = {
     # axial = y (the platens), lateral = x (the confining pressure on boundaries 0 and 1)
@@ -91,7 +100,8 @@ CASES = {
                          unbalanced_force_tolerance="3e-4", kinetic_energy_ratio_tolerance="1e-6"),
         "settings": {**KNOBS, "probe 3e-3": dem(probe_size="3e-3"),
                      # the cheapest tangent with smaller load steps
-                     "affine + macro step 0.0625": {**dem(tangent="affine"), **macro_step("0.0625")}},
+                     "affine + macro step 0.0625": {**dem(tangent="affine"), **macro_step("0.0625")},
+                     **CONTINUED},
         "quick": {
             "base": {("Time", "end time"): "0.25"},
             "reference": dem(loading_steps="2000", unbalanced_force_tolerance="3e-4"),
@@ -139,6 +149,7 @@ CASES = {
             "fe2dem-rve at twice the rate": {"rve": {("Loading", "strain rate"): "0.2"}},
             **KNOBS,
             **DRIVING,
+            **CONTINUED,
             "Newton 3e-3": newton("3e-3"),
             "Newton 3e-2 + unbalanced 3e-3": {**dem(unbalanced_force_tolerance="3e-3"), **newton("3e-2")},
         },

@@ -216,6 +216,11 @@ namespace fe2dem::coupling
                       "> 0: instead of loading steps, the steps of the rate g at which the drive's inertial number "
                       "I = g d sqrt(rho / p) is this (d the mean diameter, p the pressure of the converged state; "
                       "quasi-static below about 1e-3), 'loading steps' at most and where p <= 0");
+    prm.declare_entry("trial start", "converged state", Selection("converged state|last trial"),
+                      "where each Newton trial drives the RVE from: the converged state of the last load step "
+                      "(every trial the whole increment), or the last trial of this step (only the change of "
+                      "strain since it: cheap corrections with a loading strain rate or inertial number; the "
+                      "strain path inside the step then follows the Newton iterates)");
     prm.declare_entry("unbalanced force tolerance", "0.01", Double(0), "relaxation ends below this unbalanced-force ratio ...");
     prm.declare_entry("kinetic energy ratio tolerance", "1e-4", Double(0), "... and kinetic/elastic energy below this");
     prm.declare_entry("maximum relaxation steps", "20000", Integer(0), "relaxation cap per evaluation (then 'not converged')");
@@ -280,6 +285,7 @@ namespace fe2dem::coupling
     rve.loading_strain_rate     = prm.get_double("loading strain rate");
     rve.loading_inertial_number = prm.get_double("loading inertial number");
     rve.exponential_map         = prm.get("cell deformation") == "exp(strain)";
+    rve.continue_trials         = prm.get("trial start") == "last trial";
     rve.unbalanced_tolerance    = prm.get_double("unbalanced force tolerance");
     rve.kinetic_ratio_tolerance = prm.get_double("kinetic energy ratio tolerance");
     rve.max_relaxation_steps    = prm.get_integer("maximum relaxation steps");

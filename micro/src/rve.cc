@@ -187,7 +187,8 @@ namespace fe2dem::micro
   template <class Drive>
   RveResponse<dim> Rve<dim, Law>::new_trial(Drive drive)
   {
-    trial_              = committed_;
+    if (!(parameters_.continue_trials && has_trial_ && !trial_failed_))
+      trial_ = committed_;
     has_trial_          = true;
     const auto response = drive(trial_);
     trial_failed_       = response.status == RveStatus::failed;

@@ -239,6 +239,50 @@ TEST(Rve, SameTrialTwiceGivesTheSameAnswerAndCommitMovesOn)
   EXPECT_LT(first.stress(0, 0), packing.stress()(0, 0)); // compressed along x: more compressive than prepared
 }
 
+TEST(Rve, ContinuedTrialsDriveOnlyTheChangeSinceTheLastTrial)
+{
+  // continue_trials: a trial after a trial is that trial committed and driven on (bitwise), its loading
+  // steps those of the change between them; a rollback or a failed trial restarts from the committed state.
+  auto          packing = dense_packing<2>(200, 1e5, 0.5, 51);
+  RveParameters rp;
+  rp.loading_strain_rate = 2.0; // 1e-3 in 111 steps at dt = 4.5e-6
+  RveParameters continued = rp;
+  continued.continue_trials = true;
+  Mat<2> first, second;
+  first << -2e-3, 0.0, 0.0, 1e-3;
+  second << -2.5e-3, 0.0, 0.0, 1.2e-3;
+
+  Rve<2, LinearSpringDashpot> by_commits(packing, rp), by_trials(packing, continued), fresh(packing, rp);
+  ASSERT_EQ(by_commits.apply_strain(first).status, RveStatus::converged);
+  by_commits.commit();
+  const auto stepwise = by_commits.apply_strain(second);
+  ASSERT_EQ(stepwise.status, RveStatus::converged) << stepwise.message;
+  ASSERT_EQ(by_trials.apply_strain(first).status, RveStatus::converged);
+  const auto onwards = by_trials.apply_strain(second);
+  EXPECT_EQ(onwards.stress, stepwise.stress);
+  EXPECT_EQ(onwards.steps, stepwise.steps);
+  EXPECT_GE(onwards.steps, 56u); // ceil(0.5e-3 / (2 1/s * 4.5e-6 s)) loading steps, then the relaxation
+  const auto direct = fresh.apply_strain(second); // the default: every trial from the committed state
+  ASSERT_EQ(direct.status, RveStatus::converged) << direct.message;
+  EXPECT_NE(onwards.stress, direct.stress); // another strain path, another answer
+  EXPECT_GE(direct.steps, 278u);            // ceil(2.5e-3 / (2 * 4.5e-6))
+  Rve<2, LinearSpringDashpot> by_default(packing, rp);
+  by_default.apply_strain(first);
+  EXPECT_EQ(by_default.apply_strain(second).stress, direct.stress);
+
+  by_trials.rollback(); // a cutback: the next trial starts from the committed state
+  EXPECT_EQ(by_trials.apply_strain(second).stress, direct.stress);
+  by_trials.commit();
+  EXPECT_LT((by_trials.committed_strain() - second).norm(), 1e-15);
+
+  auto                        small = dense_packing<2>(30, 1e5, 0.5, 52);
+  Rve<2, LinearSpringDashpot> failing(small, continued), reference(small, rp);
+  Mat<2>                      torn;
+  torn << 0.0, 3.0, 3.0, 0.0; // fails (AFailedTrialIsReportedAndCannotBeCommitted)
+  ASSERT_EQ(failing.apply_strain(torn).status, RveStatus::failed);
+  EXPECT_EQ(failing.apply_strain(first).stress, reference.apply_strain(first).stress);
+}
+
 TEST(Rve, AFailedTrialIsReportedAndCannotBeCommitted)
 {
   auto                        packing = dense_packing<2>(30, 1e5, 0.5, 52);

@@ -23,6 +23,12 @@ namespace fe2dem::micro
     /// volumetric strains give equal RVE volumes at any strain (the logarithmic strain of a stretch:
     /// Miehe, Apel & Lambrecht, CMAME 191 (2002) 5383); the same to first order in eps.
     bool          exponential_map        = false;
+    /// A new trial continues from the last one (not failed, not rolled back) instead of the committed
+    /// state: the drive covers only the change of strain between them, so that Newton's corrections cost
+    /// in proportion to their size with a strain rate or an inertial number. The strain path inside an
+    /// increment then follows the Newton iterates (a history-dependent answer; its error is measured in
+    /// doc/results/2026-12-24-continued-trials.md).
+    bool          continue_trials        = false;
 
     void validate() const;
     /// Loading steps for a change of the deformation gradient: loading_steps, or with a strain rate the
