@@ -89,6 +89,13 @@ CONTINUED = {
                                                        trial_start="last trial"),
     "relaxed + loading rate 1/s + last trial": dem(tangent="relaxed", loading_strain_rate="1",
                                                    trial_start="last trial"),
+    # and each drive started on the network's predicted non-affine motion (issue 25, 2)
+    "relaxed + inertial number 5e-4 + last trial + predictor": dem(
+        tangent="relaxed", loading_inertial_number="5e-4", trial_start="last trial", trial_predictor="relaxed network"),
+    "relaxed + inertial number 1e-3 + last trial": dem(tangent="relaxed", loading_inertial_number="1e-3",
+                                                       trial_start="last trial"),
+    "relaxed + inertial number 1e-3 + last trial + predictor": dem(
+        tangent="relaxed", loading_inertial_number="1e-3", trial_start="last trial", trial_predictor="relaxed network"),
 }
 
 CASES = {

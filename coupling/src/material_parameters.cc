@@ -221,6 +221,11 @@ namespace fe2dem::coupling
                       "(every trial the whole increment), or the last trial of this step (only the change of "
                       "strain since it: cheap corrections with a loading strain rate or inertial number; the "
                       "strain path inside the step then follows the Newton iterates)");
+    prm.declare_entry("trial predictor", "none", Selection("none|relaxed network"),
+                      "relaxed network: each drive starts the particles on the non-affine motion that the contact "
+                      "network of its starting state predicts for the increment (sliding contacts sliding; taken "
+                      "off at the drive's end), so that the dynamics relaxes only what the linear network does not "
+                      "foresee; none: the particles start at rest");
     prm.declare_entry("unbalanced force tolerance", "0.01", Double(0), "relaxation ends below this unbalanced-force ratio ...");
     prm.declare_entry("kinetic energy ratio tolerance", "1e-4", Double(0), "... and kinetic/elastic energy below this");
     prm.declare_entry("maximum relaxation steps", "20000", Integer(0), "relaxation cap per evaluation (then 'not converged')");
@@ -286,6 +291,7 @@ namespace fe2dem::coupling
     rve.loading_inertial_number = prm.get_double("loading inertial number");
     rve.exponential_map         = prm.get("cell deformation") == "exp(strain)";
     rve.continue_trials         = prm.get("trial start") == "last trial";
+    rve.network_predictor       = prm.get("trial predictor") == "relaxed network";
     rve.unbalanced_tolerance    = prm.get_double("unbalanced force tolerance");
     rve.kinetic_ratio_tolerance = prm.get_double("kinetic energy ratio tolerance");
     rve.max_relaxation_steps    = prm.get_integer("maximum relaxation steps");

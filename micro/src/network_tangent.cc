@@ -346,17 +346,47 @@ namespace fe2dem::micro
     return network;
   }
 
+  template <int dim, class Law>
+  ElasticNetwork<dim> relaxed_network(DemSystem<dim, Law> &system)
+  {
+    ElasticNetwork<dim> network;
+    network.tangent = build_network<dim, Law>(system, false, &network);
+    return network;
+  }
+
+  template <int dim>
+  Eigen::VectorXd predicted_dofs(const ElasticNetwork<dim> &network, const Mat<dim> &dE)
+  {
+    Eigen::Matrix<double, dim * dim, 1> e;
+    for (int a = 0; a < dim; ++a)
+      for (int b = 0; b < dim; ++b)
+        e[a * dim + b] = dE(a, b);
+    return network.dq_dE * e;
+  }
+
+  template <int dim>
+  std::pair<Vec<dim>, Rot<dim>> predicted_motion(const ElasticNetwork<dim> &network, const Eigen::VectorXd &q,
+                                                 std::size_t k)
+  {
+    constexpr int nr = n_rot(dim);
+    Vec<dim>      u  = Vec<dim>::Zero();
+    Rot<dim>      th = RotationTraits<dim>::zero();
+    if (const long at = network.first_translation[k]; at >= 0)
+      for (int a = 0; a < dim; ++a)
+        u[a] = q[at + a];
+    if (const long at = network.first_spin[k]; at >= 0)
+      for (int a = 0; a < nr; ++a)
+        rot_component(th, a) = q[at + a];
+    return {u, th};
+  }
+
   template <int dim>
   std::string elastic_violation(const ElasticNetwork<dim> &network, const Mat<dim> &dE, double margin)
   {
     constexpr int nr = n_rot(dim);
     if (!network.tangent.ok)
       return "no network tangent: " + network.tangent.failure;
-    Eigen::Matrix<double, dim * dim, 1> e;
-    for (int a = 0; a < dim; ++a)
-      for (int b = 0; b < dim; ++b)
-        e[a * dim + b] = dE(a, b);
-    const Eigen::VectorXd q = network.dq_dE * e;
+    const Eigen::VectorXd q = predicted_dofs(network, dE);
     auto displacement = [&](std::uint32_t k) {
       Vec<dim> u = Vec<dim>::Zero();
       if (const long at = network.first_translation[k]; at >= 0)
@@ -437,11 +467,16 @@ namespace fe2dem::micro
 
 #define FE2DEM_INSTANTIATE(dim, Law) \
   template NetworkTangent<dim> network_tangent(DemSystem<dim, Law> &); \
-  template ElasticNetwork<dim> elastic_network(DemSystem<dim, Law> &);
+  template ElasticNetwork<dim> elastic_network(DemSystem<dim, Law> &); \
+  template ElasticNetwork<dim> relaxed_network(DemSystem<dim, Law> &);
   FE2DEM_FOR_EACH_SYSTEM(FE2DEM_INSTANTIATE)
 #undef FE2DEM_INSTANTIATE
   template std::array<double, 16> strain_tangent<2>(const std::array<double, 16> &, const Mat<2> &);
   template std::array<double, 81> strain_tangent<3>(const std::array<double, 81> &, const Mat<3> &);
   template std::string elastic_violation<2>(const ElasticNetwork<2> &, const Mat<2> &, double);
   template std::string elastic_violation<3>(const ElasticNetwork<3> &, const Mat<3> &, double);
+  template Eigen::VectorXd predicted_dofs<2>(const ElasticNetwork<2> &, const Mat<2> &);
+  template Eigen::VectorXd predicted_dofs<3>(const ElasticNetwork<3> &, const Mat<3> &);
+  template std::pair<Vec<2>, Rot<2>> predicted_motion<2>(const ElasticNetwork<2> &, const Eigen::VectorXd &, std::size_t);
+  template std::pair<Vec<3>, Rot<3>> predicted_motion<3>(const ElasticNetwork<3> &, const Eigen::VectorXd &, std::size_t);
 } // namespace fe2dem::micro

@@ -1,3 +1,4 @@
+#include <fe2dem/micro/network_tangent.h>
 #include <fe2dem/micro/packing.h>
 #include <fe2dem/micro/rve.h>
 
@@ -109,6 +110,43 @@ namespace fe2dem::micro
   }
 
   template <int dim, class Law>
+  typename Rve<dim, Law>::Predictor Rve<dim, Law>::predict(DemSystem<dim, Law> &system, const Mat<dim> &F_target,
+                                                          const Mat<dim> &F_start, unsigned long n)
+  {
+    Predictor           rates;
+    ElasticNetwork<dim> network = relaxed_network(system);
+    if (!network.tangent.ok)
+      return rates;
+    // the cell's displacement gradient of the increment in the current configuration, as the network's dE
+    const Mat<dim>        dE = (F_target - F_start) * F_start.inverse();
+    const Eigen::VectorXd q  = predicted_dofs(network, dE);
+    const double          T  = static_cast<double>(n) * system.time_step();
+    const auto           &p  = system.particles();
+    rates.v.assign(p.size(), Vec<dim>::Zero());
+    rates.omega.assign(p.size(), RotationTraits<dim>::zero());
+    for (std::size_t k = 0; k < p.size(); ++k)
+      {
+        const auto [u, theta] = predicted_motion(network, q, k);
+        rates.v[p.id[k]]      = u / T; // ids are the particles' original indices
+        rates.omega[p.id[k]]  = theta / T;
+      }
+    return rates;
+  }
+
+  template <int dim, class Law>
+  void Rve<dim, Law>::add_motion(DemSystem<dim, Law> &system, const Predictor &rates, double sign)
+  {
+    if (rates.v.empty())
+      return;
+    auto &p = system.particles(); // indices change with the re-sorting of the drive: by id
+    for (std::size_t k = 0; k < p.size(); ++k)
+      {
+        p.v[k] += sign * rates.v[p.id[k]];
+        p.omega[k] += sign * rates.omega[p.id[k]];
+      }
+  }
+
+  template <int dim, class Law>
   template <class Path>
   RveResponse<dim> Rve<dim, Law>::drive_along(DemSystem<dim, Law> &system, const Mat<dim> &F_target, Path path) const
   {
@@ -120,8 +158,12 @@ namespace fe2dem::micro
         const auto     F_at    = path(F_start); // F(t/T), evaluated from the path, never accumulated
         const auto     n = parameters_.steps_for((F_target - F_start).cwiseAbs().maxCoeff(), system.time_step(),
                                                  parameters_.loading_inertial_number > 0.0 ? inertial_time(system) : 0.0);
+        const Predictor predictor = parameters_.network_predictor ? predict(system, F_target, F_start, n)
+                                                                  : Predictor{};
+        add_motion(system, predictor, 1.0);
         for (unsigned long k = 1; k <= n; ++k)
           system.step(F_at(static_cast<double>(k) / n) * H0);
+        add_motion(system, predictor, -1.0);
         response.steps = n;
         relax_into(system, response);
       }

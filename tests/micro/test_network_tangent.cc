@@ -251,3 +251,55 @@ TEST(ElasticNetwork, ASlidingLatticeUnloadsElasticallyAndSlidesOnLoading)
   soft.tangent                              = sliding;
   EXPECT_GT((dem - linear_answer<2>(soft, sigma0, dE)).norm(), 0.05 * (dem - sigma0).norm());
 }
+
+namespace
+{
+  /// A fast drive (5 steps, a quarter of a contact's period) of a packing without sliding under an elastic
+  /// increment, with and without the network predictor, against the quasi-static answer (2000 steps).
+  template <int dim>
+  void predictor_lands_on_the_linear_response(std::uint64_t seed)
+  {
+    auto system = dense_packing<dim>(60, 1e5, 10.0, seed);
+    relax(system, 1e-10, 400000);
+    system.zero_velocities();
+    Mat<dim> strain = Mat<dim>::Zero();
+    strain(0, 0)    = -1e-6;
+    strain(1, 1)    = 0.3e-6;
+    strain(0, 1) = strain(1, 0) = 0.4e-6;
+    auto answer = [&](bool predictor, unsigned long relaxation_cap, unsigned long steps) {
+      RveParameters rp        = tight_rve();
+      rp.loading_steps        = steps;
+      rp.network_predictor    = predictor;
+      rp.max_relaxation_steps = relaxation_cap;
+      const Rve<dim, LinearSpringDashpot> rve(system, rp);
+      return rve.probe(strain);
+    };
+    const auto     slow   = answer(false, 400000, 2000);
+    const auto     guided = answer(true, 400000, 5), plain = answer(false, 400000, 5);
+    const auto     landed = answer(true, 0, 5), thrown = answer(false, 0, 5);
+    const double   change = (slow.stress - system.stress()).norm();
+    auto           off    = [&](const RveResponse<dim> &r) { return (r.stress - slow.stress).norm() / change; };
+    std::printf("%dD predictor: at the end of a 5-step drive off the quasi-static answer by %.3g of its change "
+                "(without: %.3g), relaxed %.3g (without: %.3g); relaxation %lu steps (without: %lu)\n", dim,
+                off(landed), off(thrown), off(guided), off(plain), guided.steps - 5, plain.steps - 5);
+    ASSERT_EQ(slow.status, RveStatus::converged) << slow.message;
+    ASSERT_EQ(guided.status, RveStatus::converged) << guided.message;
+    EXPECT_LT(off(landed), 0.03);
+    EXPECT_GT(off(thrown), 2.5 * off(landed)); // the affine drive leaves the particles' relaxation to do
+    EXPECT_LT(off(guided), 0.03);
+    EXPECT_LT(guided.steps, plain.steps);
+  }
+} // namespace
+
+TEST(NetworkPredictor, AFastDriveLandsOnTheLinearResponse2D)
+{
+  // The particles started on the network's predicted non-affine motion (Rve network_predictor) end a
+  // fast drive near the quasi-static answer, and relax in fewer steps. What the relaxation leaves (1.5 %
+  // of the change, with friction 10 or 1e6 alike, none at 2000 steps) is the fast drive's own.
+  predictor_lands_on_the_linear_response<2>(7);
+}
+
+TEST(NetworkPredictor, AFastDriveLandsOnTheLinearResponse3D)
+{
+  predictor_lands_on_the_linear_response<3>(11);
+}

@@ -76,6 +76,20 @@ namespace fe2dem::micro
   template <int dim, class Law>
   ElasticNetwork<dim> elastic_network(DemSystem<dim, Law> &system);
 
+  /// The network as network_tangent sees it (sliding contacts kept sliding), with the particles' response
+  /// dq_dE of its relaxed tangent: the linear prediction of a trial's non-affine field (issue 25, 2).
+  template <int dim, class Law>
+  ElasticNetwork<dim> relaxed_network(DemSystem<dim, Law> &system);
+
+  /// The displacement (first) and rotation (second) of particle k that the network predicts for dE;
+  /// zero for a particle it leaves out or holds.
+  template <int dim>
+  std::pair<Vec<dim>, Rot<dim>> predicted_motion(const ElasticNetwork<dim> &network, const Eigen::VectorXd &q,
+                                                 std::size_t k);
+  /// q = dq_dE vec(dE), dE row by row.
+  template <int dim>
+  Eigen::VectorXd predicted_dofs(const ElasticNetwork<dim> &network, const Mat<dim> &dE);
+
   /// Whether the increment dE (the cell's displacement gradient in the current configuration) keeps the
   /// network elastic, by its linear response, with a margin m in (0, 1) of each quantity's own predicted
   /// change (the linearization's error is of higher order in it): every contact keeps f_n >= m |d f_n|

@@ -29,6 +29,12 @@ namespace fe2dem::micro
     /// increment then follows the Newton iterates (a history-dependent answer; its error is measured in
     /// doc/results/2026-12-24-continued-trials.md).
     bool          continue_trials        = false;
+    /// Each drive starts the particles on the non-affine motion that the network of the state it starts
+    /// from predicts for the increment (micro/network_tangent.h relaxed_network: velocities u / T and
+    /// rotation rates theta / T over the drive's time T, taken off again at its end), so that the dynamics
+    /// only relaxes what the linear network does not foresee: sliding, contacts made or lost (issue 25, 2;
+    /// continuumization paper eq. 42). No prediction where the network has none (rolling resistance).
+    bool          network_predictor      = false;
 
     void validate() const;
     /// Loading steps for a change of the deformation gradient: loading_steps, or with a strain rate the
@@ -125,6 +131,17 @@ namespace fe2dem::micro
     const RveParameters       &parameters() const { return parameters_; }
 
   private:
+    /// The network predictor's rates for a drive of n steps from F_start to F_target, indexed by particle
+    /// id (empty where the network has none).
+    struct Predictor
+    {
+      std::vector<Vec<dim>> v;
+      std::vector<Rot<dim>> omega;
+    };
+    static Predictor predict(DemSystem<dim, Law> &system, const Mat<dim> &F_target, const Mat<dim> &F_start,
+                             unsigned long n);
+    /// Adds sign times the predicted rates to the particles' velocity and spin fluctuations.
+    static void add_motion(DemSystem<dim, Law> &system, const Predictor &rates, double sign);
     /// Drives `system` from its own state to the strain and relaxes it (apply_strain's work).
     RveResponse<dim> drive(DemSystem<dim, Law> &system, const Mat<dim> &strain) const;
     /// ... to F along the constant velocity gradient (apply_deformation's work).
