@@ -103,15 +103,21 @@ CASES = {
     "biaxial_2d_small": {
         "prm": "prm/fe2/biaxial_2d_small.prm",
         "axial": "yy", "lateral": "xx", "lateral_applied": -1e5,
+        # every trial driven from the converged state in 4000 steps: the prm's drive and trial start set back
         "reference": dem(tangent="full newton", finite_differences="central", loading_steps="4000",
+                         loading_inertial_number="0", trial_start="converged state",
                          unbalanced_force_tolerance="3e-4", kinetic_energy_ratio_tolerance="1e-6"),
         "settings": {**KNOBS, "probe 3e-3": dem(probe_size="3e-3"),
+                     # the prm's defaults before 2026-12-24 (the knobs above act on today's)
+                     "2026-12-18 defaults": dem(tangent="modified newton", loading_inertial_number="0",
+                                                trial_start="converged state"),
                      # the cheapest tangent with smaller load steps
                      "affine + macro step 0.0625": {**dem(tangent="affine"), **macro_step("0.0625")},
                      **CONTINUED},
         "quick": {
             "base": {("Time", "end time"): "0.25"},
-            "reference": dem(loading_steps="2000", unbalanced_force_tolerance="3e-4"),
+            "reference": dem(tangent="modified newton", loading_steps="2000", loading_inertial_number="0",
+                             trial_start="converged state", unbalanced_force_tolerance="3e-4"),
             "settings": ["prm defaults", "affine tangent"],
         },
     },
