@@ -291,6 +291,10 @@ namespace fe2dem::macro
       void     restore(const Restart &restart, unsigned int &step, double &time, double &step_size);
       void     finish(RunSummary &summary);
       std::vector<double> reactions_of(int boundary_id);
+      struct Neumann;
+      /// The internal force on the displacement dofs of a loaded boundary: the force that the body carries
+      /// across it, equal to the applied load at equilibrium (history.csv: edge_force_ID_AXIS).
+      std::vector<double> edge_force_of(const Neumann &boundary);
       /// The norm of v - the exact displacement at `time` (Verification/exact displacement).
       double distance_to_exact(const LA &v, double time, VectorTools::NormType norm);
 
@@ -332,6 +336,7 @@ namespace fe2dem::macro
         int                                  id;
         bool                                 pressure;
         std::unique_ptr<FunctionParser<dim>> function;
+        std::vector<IndexSet>                component_dofs{}; ///< owned displacement dofs of the boundary
       };
       std::vector<Dirichlet>               dirichlet;
       std::vector<Neumann>                 neumann;

@@ -41,6 +41,18 @@ namespace fe2dem::macro
     }
 
     template <int dim>
+    std::vector<double> QuasistaticSolver<dim>::edge_force_of(const Neumann &boundary)
+    {
+      std::vector<double> r(dim, 0.0);
+      for (unsigned int c = 0; c < dim; ++c)
+        for (const auto dof : boundary.component_dofs[c])
+          r[c] += f_internal(dof);
+      for (auto &x : r)
+        x = Utilities::MPI::sum(x, comm);
+      return r;
+    }
+
+    template <int dim>
     void QuasistaticSolver<dim>::record_step(const StepRecord &record, double wall_time)
     {
       std::vector<int> ids;
@@ -62,6 +74,18 @@ namespace fe2dem::macro
               row << ',' << round_trip(r[c]);
             }
         }
+      std::vector<int> loaded; // one column set per boundary id
+      for (const auto &n : neumann)
+        if (std::find(loaded.begin(), loaded.end(), n.id) == loaded.end())
+          {
+          loaded.push_back(n.id);
+          const auto r = edge_force_of(n);
+          for (unsigned int c = 0; c < dim; ++c)
+            {
+              header << ",edge_force_" << n.id << '_' << axis_name(c);
+              row << ',' << round_trip(r[c]);
+            }
+          }
       for (const auto &[i, j] : symmetric_components<dim>())
         {
           header << ",stress_" << axis_name(i) << axis_name(j);

@@ -156,7 +156,17 @@ namespace fe2dem::macro
               dirichlet.push_back(std::move(d));
             }
           else
-            neumann.push_back({c.boundary_id, c.type == "pressure", std::move(f)});
+            {
+              Neumann n{c.boundary_id, c.type == "pressure", std::move(f)};
+              for (unsigned int comp = 0; comp < dim; ++comp)
+                {
+                  std::vector<bool> one(fe.n_components(), false);
+                  one[comp] = true;
+                  n.component_dofs.push_back(
+                    DoFTools::extract_boundary_dofs(dof_handler, ComponentMask(one), {types::boundary_id(c.boundary_id)}) & owned);
+                }
+              neumann.push_back(std::move(n));
+            }
         }
       if (!prm.verification.exact_displacement.empty())
         exact = make_function<dim>(prm.verification.exact_displacement, constants, "Verification/exact displacement");

@@ -92,6 +92,9 @@ rows = list(csv.DictReader(open(sys.argv[1])))
 last = rows[-1]
 assert abs(float(last["stress_yy"]) + 1e6) < 1e-6 * 1e6, last["stress_yy"]
 assert abs(float(last["reaction_10_y"]) - 2e6) < 1e-6 * 2e6, last["reaction_10_y"]
+# the internal force on the loaded top edge carries the applied pressure across it: 1 MPa on 2 m
+assert abs(float(last["edge_force_12_y"]) + 2e6) < 1e-6 * 2e6, last["edge_force_12_y"]
+assert abs(float(last["edge_force_12_x"])) < 1e-6 * 2e6, last["edge_force_12_x"]
 PY
 
 # A pinned vertex removes the rigid x mode of smooth platens with equal lateral pressures; its
@@ -152,6 +155,9 @@ syy = (1e9 * -1e-3 + 0.3 * 1.3 * -1e5) / (1 - 0.09)
 assert abs(float(r["stress_yy"]) - syy) < 1e-8 * abs(syy), (r["stress_yy"], syy)
 assert abs(float(r["stress_xx"]) + 1e5) < 1e-3, r["stress_xx"]
 assert abs(float(r["reaction_2_y"]) + syy * 0.05) < 1e-6 * abs(syy), r["reaction_2_y"]
+# the lateral edges carry 100 kPa on their 0.1 m: +1e4 N/m on x = 0, -1e4 on x = 0.05
+assert abs(float(r["edge_force_0_x"]) - 1e4) < 1e-6 * 1e4, r["edge_force_0_x"]
+assert abs(float(r["edge_force_1_x"]) + 1e4) < 1e-6 * 1e4, r["edge_force_1_x"]
 PY
 sed 's/set point = 0, 0/set point = 0.01, 0/' "$work/pin.prm" > "$work/nopin.prm"
 out=$(run1 "$work/nopin.prm" 2>&1); rc=$?
