@@ -54,6 +54,8 @@ add_test(NAME fe2.quiet-points
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/fe2dem_quiet_points.sh $<TARGET_FILE:fe2dem> ${MPIEXEC_EXECUTABLE})
 add_test(NAME fe2.continued-trials
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/fe2dem_continued_trials.sh $<TARGET_FILE:fe2dem> ${MPIEXEC_EXECUTABLE})
+add_test(NAME fe2.excited-probes
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/fe2dem_excited_probes.sh $<TARGET_FILE:fe2dem> ${MPIEXEC_EXECUTABLE})
 add_test(NAME macro.periodic
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/apps/fe2dem_periodic.sh $<TARGET_FILE:fe2dem> ${MPIEXEC_EXECUTABLE})
 add_test(NAME macro.softening-mesh-dependence

@@ -246,6 +246,11 @@ namespace fe2dem::coupling
     prm.declare_entry("probe size", "1e-3", Double(0),
                       "strain perturbation h of the probes; above the noise of the relaxed RVE stress (h C >> the "
                       "unbalanced-force tolerance times the pressure)");
+    prm.declare_entry("probe excitation threshold", "0", Double(0, 1),
+                      "> 0: a finite-difference tangent probes only the strain directions that the macro problem "
+                      "excites at the point: those whose component of the point's strain is at least this fraction "
+                      "of its largest; the others take the affine tangent's columns (history.csv: "
+                      "unexcited_probe_directions). 0: every direction is probed");
     prm.declare_entry("skip quiet points", "false", Bool(),
                       "true: a trial whose strain increment keeps the RVE's contact network elastic (no contact "
                       "within the margin of its Coulomb limit or of opening, no gap closing, by the network's linear "
@@ -304,6 +309,7 @@ namespace fe2dem::coupling
     pool.probe_size = prm.get_double("probe size");
     pool.rebalance_every = prm.get_integer("rebalance every");
     pool.tangent_floor   = prm.get_double("tangent eigenvalue floor");
+    pool.excited_fraction = prm.get_double("probe excitation threshold");
     pool.skip_quiet_points = prm.get_bool("skip quiet points");
     pool.quiet_margin      = prm.get_double("quiet point margin");
     pool.quiet_tolerance   = prm.get_double("quiet point tolerance");

@@ -208,3 +208,34 @@ TEST(ProbedTangent, RecoversALinearTangentCountsProbesAndFallsBack)
   EXPECT_EQ(affine.probes, 6); // h, h/8, h/64 on both sides of the first direction
   EXPECT_EQ(affine.one_sided, 1);
 }
+
+TEST(ProbedTangent, ProbesOnlyTheDirectionsTheStrainExcites)
+{
+  // Issue 25, 3: with an excitation threshold, a uniaxial strain probes xx alone (1 probe, not 3); the xx
+  // column is the probed one, the xy and yy columns the affine tangent's. At zero strain nothing is known
+  // of the macro problem yet: every direction is probed.
+  const LinearProbePoint point = isotropic_point(2e6, 1e6);
+  const Tensor2<2>       uniaxial{-1e-3, 0.0, 0.0, 1e-9}; // yy below 1e-3 of xx: not excited
+  const auto             stress = point.probe(uniaxial).stress;
+  ProbeStatistics        stats;
+  const Tensor4<2>       C = probed_tangent<2>(point, uniaxial, stress, 1e-4, FiniteDifference::forward, 0.0, stats,
+                                               Kinematics::small_strain, 1e-3);
+  EXPECT_EQ(stats.probes, 1);
+  EXPECT_EQ(stats.skipped, 2);
+  for (int ij = 0; ij < 4; ++ij)
+    {
+      EXPECT_NEAR(C[ij * 4 + 0], point.C[ij * 4 + 0], 1e-9 * 2e6) << ij; // probed
+      for (const int kl : {1, 2, 3})
+        EXPECT_EQ(C[ij * 4 + kl], point.affine[ij * 4 + kl]) << ij << ' ' << kl;
+    }
+  ProbeStatistics all;
+  const Tensor4<2> full = probed_tangent<2>(point, Tensor2<2>{}, Tensor2<2>{}, 1e-4, FiniteDifference::forward, 0.0,
+                                            all, Kinematics::small_strain, 1e-3);
+  EXPECT_EQ(all.probes, 3);
+  EXPECT_EQ(all.skipped, 0);
+  EXPECT_LT(relative_difference<2>(full, point.C), 1e-9);
+  ProbeStatistics shear; // a shear of 2e-4 next to 1e-3 is excited at 1e-3, not at 0.5
+  probed_tangent<2>(point, Tensor2<2>{1e-3, 2e-4, 2e-4, 0.0}, stress, 1e-4, FiniteDifference::forward, 0.0, shear,
+                    Kinematics::small_strain, 0.5);
+  EXPECT_EQ(shear.probes, 1);
+}

@@ -6,6 +6,8 @@
 #include <fe2dem/coupling/finite_strain.h>
 #include <fe2dem/coupling/material.h>
 
+#include <optional>
+
 #include <Eigen/Dense>
 
 #include <algorithm>
@@ -220,6 +222,7 @@ namespace fe2dem::coupling
     /// tangents with a failed probe: replaced by the other side, by smaller probes, or the affine tangent
     double one_sided = 0;
     double raised    = 0; ///< tangents whose small or negative eigenvalues were raised
+    double skipped   = 0; ///< directions not probed: strain components the macro problem does not excite
     double asymmetry = 0, forward_backward = 0; ///< the largest major asymmetry and forward/backward difference
   };
 
@@ -231,9 +234,21 @@ namespace fe2dem::coupling
   template <int dim, class Point>
   Tensor4<dim> probed_tangent(const Point &point, const Tensor2<dim> &strain, const Tensor2<dim> &stress,
                               double probe_size, FiniteDifference scheme, double tangent_floor,
-                              ProbeStatistics &stats, Kinematics kinematics = Kinematics::small_strain)
+                              ProbeStatistics &stats, Kinematics kinematics = Kinematics::small_strain,
+                              double excited_fraction = 0.0)
   {
     const bool finite = kinematics == Kinematics::finite_strain;
+    // Issue 25, 3: a direction whose component of the point's strain (H = F - I with finite strain) is
+    // below excited_fraction of its largest is not excited by the macro problem: its columns are the
+    // affine tangent's, unprobed (0: every direction probed; a point at zero strain probes them all).
+    double largest = 0.0;
+    for (const double e : strain)
+      largest = std::max(largest, std::abs(e));
+    const auto excited = [&](int k, int l) {
+      return !(excited_fraction > 0.0 && largest > 0.0) ||
+             std::max(std::abs(strain[k * dim + l]), std::abs(strain[l * dim + k])) >= excited_fraction * largest;
+    };
+    std::optional<Tensor4<dim>> affine;
     auto       direction_of = [finite](int k, int l, double h) {
       return finite ? gradient_direction<dim>(k, l, h) : strain_direction<dim>(k, l, h);
     };
@@ -256,6 +271,17 @@ namespace fe2dem::coupling
     auto failed = [](const auto &a) { return a.status == MaterialStatus::failed || a.apart; };
     for (const auto &[k, l] : finite ? gradient_directions<dim>() : strain_directions<dim>())
       {
+        if (!excited(k, l))
+          {
+            if (!affine)
+              affine = point.affine_tangent();
+            for (int ij = 0; ij < dim * dim; ++ij)
+              for (const int kl : {k * dim + l, l * dim + k}) // (k, l) and, for a symmetric strain, (l, k)
+                if (!finite || kl == k * dim + l)
+                  C[ij * dim * dim + kl] = (*affine)[ij * dim * dim + kl];
+            ++stats.skipped;
+            continue;
+          }
         int tries = 0; // probes of h, h/8, h/64
         for (double h = probe_size; ; h /= 8, ++tries)
           {

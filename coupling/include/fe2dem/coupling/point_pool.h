@@ -94,6 +94,9 @@ namespace fe2dem::coupling
     std::string      work_name  = "work"; ///< column name of PointAnswer::work in the statistics
     unsigned int     rebalance_every = 0; ///< reassign points by measured cost every N commits (0: never)
     double           tangent_floor   = 0; ///< FD tangent eigenvalues raised to this fraction of the largest (0: off)
+    /// > 0: probe only the strain directions the point's strain excites, its component at least this
+    /// fraction of the largest (fd_tangent.h probed_tangent); the others take the affine tangent's columns
+    double           excited_fraction = 0;
     /// Quiet points (issue 25, 3): a trial whose increment keeps the point's linear model valid (the DEM
     /// RVE: its contact network elastic with this margin) is answered by that model, and the point runs
     /// once, at commit, to the converged strain; an answer off that run's by more than quiet_tolerance
@@ -414,16 +417,17 @@ namespace fe2dem::coupling
       double sum[2], max[4];
       MPI_Allreduce(local, sum, 2, MPI_DOUBLE, MPI_SUM, comm_);
       MPI_Allreduce(local, max, 4, MPI_DOUBLE, MPI_MAX, comm_);
-      double counts_local[11] = {stats_.evaluations, stats_.probes,   stats_.not_converged, stats_.one_sided,
+      double counts_local[12] = {stats_.evaluations, stats_.probes,   stats_.not_converged, stats_.one_sided,
                                  stats_.migrated,    stats_.raised,   stats_.relaxed,       stats_.relaxed_fallbacks,
-                                 stats_.quiet,       stats_.quiet_violations, stats_.apart};
-      double counts[11];
-      MPI_Allreduce(counts_local, counts, 11, MPI_DOUBLE, MPI_SUM, comm_);
+                                 stats_.quiet,       stats_.quiet_violations, stats_.apart, stats_.skipped};
+      double counts[12];
+      MPI_Allreduce(counts_local, counts, 12, MPI_DOUBLE, MPI_SUM, comm_);
       stats_ = Statistics{};
       const double mean_seconds = sum[1] / n_ranks_;
       return {{parameters_.work_name, sum[0]},
               {"point_evaluations", counts[0]},
               {"tangent_probes", counts[1]},
+              {"unexcited_probe_directions", counts[11]},
               {"points_not_converged", counts[2]},
               {"points_apart", counts[10]},
               {"one_sided_tangents", counts[3]},
@@ -730,7 +734,8 @@ namespace fe2dem::coupling
           if (!e.tangent_valid || (fresh && !(e.tangent_strain == request.strain)))
             {
               e.tangent = probed_tangent<dim>(e.point, request.strain, a.stress, parameters_.probe_size,
-                                              parameters_.scheme, parameters_.tangent_floor, stats_, this->kinematics());
+                                              parameters_.scheme, parameters_.tangent_floor, stats_, this->kinematics(),
+                                              parameters_.excited_fraction);
               e.tangent_valid  = true;
               e.tangent_strain = request.strain;
             }
