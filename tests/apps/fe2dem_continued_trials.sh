@@ -58,17 +58,6 @@ PY
 cp continued/history.csv uninterrupted.csv
 "$mpiexec" -np 2 "$fe2dem" continued.prm --restart continued/checkpoint-00002.h5 > restart.log 2>&1 ||
   fail "restart: $(tail -3 restart.log)"
-python3 - uninterrupted.csv continued/history.csv <<'PY' || fail "the restart of continued trials differs"
-import csv, sys
-a = list(csv.DictReader(open(sys.argv[1])))
-b = list(csv.DictReader(open(sys.argv[2])))
-timing = {"wall_time", "point_seconds_total", "point_seconds_slowest_rank", "rank_imbalance", "rank_work_imbalance",
-          "migrated_points"}
-assert len(a) == len(b), (len(a), len(b))
-for ra, rb in zip(a, b):
-    for k in ra:
-        if k not in timing:
-            assert ra[k] == rb[k], (ra["step"], k, ra[k], rb[k])
-print("continued trials: the restart from step 2 writes the same history")
-PY
+python3 "$repo/tests/apps/same_history.py" uninterrupted.csv continued/history.csv \
+  "continued trials: the restart from step 2" || fail "the restart of continued trials differs"
 echo "fe2dem_continued_trials: passed"

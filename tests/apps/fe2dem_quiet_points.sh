@@ -58,17 +58,6 @@ PY
 grep -q "^5,.*" quiet/history.csv || fail "no step 5"
 cp quiet/history.csv uninterrupted.csv
 "$mpiexec" -np 2 "$fe2dem" quiet.prm --restart quiet/checkpoint-00005.h5 > restart.log 2>&1 || fail "restart: $(tail -3 restart.log)"
-python3 - uninterrupted.csv quiet/history.csv <<'PY' || fail "the restart from a quiet step differs"
-import csv, sys
-a = list(csv.DictReader(open(sys.argv[1])))
-b = list(csv.DictReader(open(sys.argv[2])))
-timing = {"wall_time", "point_seconds_total", "point_seconds_slowest_rank", "rank_imbalance", "rank_work_imbalance",
-          "migrated_points"}
-assert len(a) == len(b), (len(a), len(b))
-for ra, rb in zip(a, b):
-    for k in ra:
-        if k not in timing:
-            assert ra[k] == rb[k], (ra["step"], k, ra[k], rb[k])
-print("quiet points: the restart from step 5 writes the same history")
-PY
+python3 "$repo/tests/apps/same_history.py" uninterrupted.csv quiet/history.csv \
+  "quiet points: the restart from step 5" || fail "the restart from a quiet step differs"
 echo "fe2dem_quiet_points: passed"
