@@ -11,11 +11,8 @@
 set -euo pipefail
 fe2dem=$1 mpiexec=$2
 repo=$(cd "$(dirname "$0")/../.." && pwd)
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-cd "$work"
+. "$repo/tests/apps/fe2_case.sh" # makes $work, goes there, defines fail
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
-fail() { echo "FAIL: $*"; exit 1; }
 
 case_prm() { # name skip
   sed -e 's#set function    = -0.003\*t#set function    = -1e-5*min(t, 1.2 - t)#' \
