@@ -37,11 +37,11 @@ namespace fe2dem::coupling
   } // namespace
 
   template <int dim, class Law>
-  DemPoint<dim, Law>::DemPoint(const Rve<dim, Law> &rve, bool stress_free_when_apart)
+  DemPoint<dim, Law>::DemPoint(const Rve<dim, Law> &rve, ApartRule apart_rule)
     : rve_(rve)
     , setup_law_(rve.committed().law_parameters())
     , setup_integration_(rve.committed().integration_parameters())
-    , stress_free_when_apart_(stress_free_when_apart)
+    , apart_rule_(apart_rule)
   {}
 
   template <int dim, class Law>
@@ -68,13 +68,22 @@ namespace fe2dem::coupling
     a.work    = static_cast<double>(r.steps);
     if (a.status != MaterialStatus::failed && came_apart(r.diagnostics))
       {
-        if (stress_free_when_apart_)
+        if (apart_rule_ == ApartRule::stress_free)
           {
             // the documented rule `when the packing comes apart = stress free`: no network, no stress
-            a.stress  = Tensor2<dim>{};
-            a.status  = MaterialStatus::converged;
-            a.apart   = true;
-            a.message = "the RVE came apart: answered stress free";
+            a.stress      = Tensor2<dim>{};
+            a.status      = MaterialStatus::converged;
+            a.apart       = true;
+            a.stress_free = true;
+            a.message     = "the RVE came apart: answered stress free";
+            return a;
+          }
+        if (apart_rule_ == ApartRule::relaxed_stress)
+          {
+            // `relaxed stress`: the contacts' own stress, continuous across the threshold, which a
+            // frictional packing at critical state straddles (2D disks: Z_m near d + 1, Rothenburg &
+            // Kruyt 2004, IJSS 41); it is 0 once no contact is left
+            a.apart = true;
             return a;
           }
         // A packing that came apart carries no stress: never average a zero in silently.
@@ -334,9 +343,9 @@ namespace fe2dem::coupling
             {
               // Used once: not cached, the point holds the only copy.
               seed = p.seed + 1000 * (1 + mix(id.cell * 64 + id.q) % 1000000007ull);
-              return DemPoint<dim, Law>(prepare<dim, Law>(p, law, seed, states), p.apart_stress_free);
+              return DemPoint<dim, Law>(prepare<dim, Law>(p, law, seed, states), p.apart_rule);
             }
-          return DemPoint<dim, Law>(get(seed), p.apart_stress_free);
+          return DemPoint<dim, Law>(get(seed), p.apart_rule);
         };
       };
       PoolParameters pool = p.pool;

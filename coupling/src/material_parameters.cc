@@ -194,11 +194,13 @@ namespace fe2dem::coupling
     prm.declare_entry("compaction friction", "0", Double(0), "generate: friction during compaction (0: dense)");
     prm.declare_entry("compaction local damping", "0.2", Double(0, 0.99), "generate: Cundall damping of the compaction");
     prm.declare_entry("loading local damping", "0.1", Double(0, 0.99), "Cundall damping while driven by the macro strain");
-    prm.declare_entry("when the packing comes apart", "cut back", Selection("cut back|stress free"),
+    prm.declare_entry("when the packing comes apart", "cut back", Selection("cut back|stress free|relaxed stress"),
                       "an answer whose packing has no load-bearing network left (no contacts, Z_m below dim + 1, or "
                       "fewer than half the particles in the network): cut back fails it, so that the macro step "
                       "is cut back; stress free answers sigma = 0 with a zero tangent (a granular point below "
-                      "jamming carries no stress), counted as points_apart in history.csv, and commits the state");
+                      "jamming carries no stress); relaxed stress answers the stress its contacts still carry "
+                      "(continuous at the threshold, 0 with no contact left) with the usual tangent; both count "
+                      "it as points_apart in history.csv and commit the state");
     prm.declare_entry("contact law", "linear", Selection(micro::contact_law_names()),
                       "contact law of subsection Contact law");
     prm.enter_subsection("Contact law");
@@ -285,7 +287,9 @@ namespace fe2dem::coupling
     compaction_friction  = prm.get_double("compaction friction");
     compaction_damping   = prm.get_double("compaction local damping");
     loading_damping      = prm.get_double("loading local damping");
-    apart_stress_free    = prm.get("when the packing comes apart") == "stress free";
+    const std::string apart = prm.get("when the packing comes apart");
+    apart_rule = apart == "stress free" ? ApartRule::stress_free : apart == "relaxed stress" ? ApartRule::relaxed_stress
+                                                                                           : ApartRule::cut_back;
     const std::string law = prm.get("contact law");
     prm.enter_subsection("Contact law");
     contact_law = micro::parse_contact_law(prm, law);

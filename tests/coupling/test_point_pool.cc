@@ -447,11 +447,11 @@ TEST(PointPool, APackingThatCameApartAnswersStressFreeWhereTheRuleSaysSoAndIsCou
   auto packing = fe2dem::micro::testing::dense_packing<2>(100, 1e5, 0.5, 7);
   packing.compute_forces();
   const fe2dem::micro::Rve<2, Law> rve(packing, fe2dem::micro::RveParameters{});
-  auto make_pool = [&](bool stress_free) {
+  auto make_pool = [&](ApartRule rule) {
     PoolParameters p;
     p.strategy = TangentStrategy::full_newton;
     auto pool  = std::make_unique<PointPool<2, DemPoint<2, Law>>>(
-      MPI_COMM_WORLD, [&, stress_free](const MaterialPointId &) { return DemPoint<2, Law>(rve, stress_free); }, p,
+      MPI_COMM_WORLD, [&, rule](const MaterialPointId &) { return DemPoint<2, Law>(rve, rule); }, p,
       "dem rve (pool)");
     pool->setup(local_ids(1));
     return pool;
@@ -460,12 +460,12 @@ TEST(PointPool, APackingThatCameApartAnswersStressFreeWhereTheRuleSaysSoAndIsCou
   const Tensor2<2>                opened{0.01, 0, 0, 0.01};
   std::vector<MaterialRequest<2>> requests{{ids[0], opened}};
   std::vector<MaterialResponse<2>> answers;
-  auto strict = make_pool(false);
+  auto strict = make_pool(ApartRule::cut_back);
   strict->evaluate(requests, true, answers);
   EXPECT_EQ(answers[0].status, MaterialStatus::failed);
   EXPECT_NE(answers[0].message.find("came apart"), std::string::npos) << answers[0].message;
   EXPECT_EQ(statistics(*strict).at("points_apart"), 0.0);
-  auto free = make_pool(true);
+  auto free = make_pool(ApartRule::stress_free);
   free->evaluate(requests, true, answers);
   ASSERT_EQ(answers[0].status, MaterialStatus::converged) << answers[0].message;
   for (double v : answers[0].stress)
@@ -478,6 +478,40 @@ TEST(PointPool, APackingThatCameApartAnswersStressFreeWhereTheRuleSaysSoAndIsCou
   free->commit(); // the gas is the committed state
   free->evaluate(requests, false, answers);
   EXPECT_EQ(answers[0].status, MaterialStatus::converged);
+}
+
+TEST(PointPool, APackingThatCameApartAnswersTheStressItsContactsCarryWhereTheRuleSaysSo)
+{
+  // `when the packing comes apart = relaxed stress`: the opened packing answers the stress of the
+  // contacts it has left (the DemPoint's own answer, not failed), counted as points_apart, and the pool
+  // commits it; across the threshold the stress goes on falling to 0 as it did before it (continuous):
+  // isotropic opening of a 100-disk packing at 100 kPa, apart between 3.6e-3 and 4e-3
+  using Law    = fe2dem::micro::LinearSpringDashpot;
+  auto packing = fe2dem::micro::testing::dense_packing<2>(100, 1e5, 0.5, 7);
+  packing.compute_forces();
+  const fe2dem::micro::Rve<2, Law> rve(packing, fe2dem::micro::RveParameters{});
+  auto answer_at = [&](double e) { return DemPoint<2, Law>(rve, ApartRule::relaxed_stress).apply(Tensor2<2>{e, 0, 0, e}); };
+  const auto before = answer_at(3.3e-3), jammed = answer_at(3.6e-3), opened = answer_at(4e-3);
+  EXPECT_FALSE(jammed.apart);
+  ASSERT_TRUE(opened.apart);
+  ASSERT_NE(opened.status, MaterialStatus::failed) << opened.message;
+  EXPECT_FALSE(opened.stress_free);
+  EXPECT_LT(std::abs(opened.stress[0] - jammed.stress[0]), std::abs(jammed.stress[0] - before.stress[0]));
+  EXPECT_LT(std::abs(opened.stress[0]), 1e-3 * 1e5);
+  EXPECT_LT(opened.stress[0], 0.0); // what is left is compressive, not a zero put in
+  PoolParameters p;
+  PointPool<2, DemPoint<2, Law>> pool(
+    MPI_COMM_WORLD, [&](const MaterialPointId &) { return DemPoint<2, Law>(rve, ApartRule::relaxed_stress); }, p,
+    "dem rve (pool)");
+  const auto ids = local_ids(1);
+  pool.setup(ids);
+  std::vector<MaterialRequest<2>>  requests{{ids[0], Tensor2<2>{4e-3, 0, 0, 4e-3}}};
+  std::vector<MaterialResponse<2>> answers;
+  pool.evaluate(requests, true, answers);
+  ASSERT_NE(answers[0].status, MaterialStatus::failed) << answers[0].message;
+  EXPECT_EQ(answers[0].stress, opened.stress);
+  EXPECT_EQ(statistics(pool).at("points_apart"), n_ranks());
+  pool.commit();
 }
 
 TEST(DemPoint, AStateMovedAsBytesContinuesBitwise)
@@ -807,3 +841,4 @@ TEST(PointPool, ProbesFailingOnBothSidesAreRetriedSmallerThenTheTangentIsAffine)
       EXPECT_EQ(statistic(stats, "one_sided_tangents"), n) << "limit " << limit;
     }
 }
+

@@ -20,6 +20,15 @@ namespace dealii
 
 namespace fe2dem::coupling
 {
+  /// What a point answers when its packing came apart (micro::came_apart): fail (the macro step is cut
+  /// back), sigma = 0 with a zero tangent, or the stress its contacts still carry.
+  enum class ApartRule
+  {
+    cut_back,
+    stress_free,
+    relaxed_stress
+  };
+
   struct DemRveParameters
   {
     std::string packing        = "generate"; ///< generate | file
@@ -31,7 +40,7 @@ namespace fe2dem::coupling
     unsigned    seed = 1;
     double      preparation_pressure = 1e5, compaction_friction = 0, compaction_damping = 0.2;
     double      loading_damping = 0.1;
-    bool        apart_stress_free = false; ///< when the packing comes apart: stress free (else cut back)
+    ApartRule   apart_rule = ApartRule::cut_back; ///< when the packing comes apart
 
     micro::ContactLawParameters             contact_law; ///< the law and its parameters
     micro::IntegrationParameters            integration;
@@ -47,9 +56,8 @@ namespace fe2dem::coupling
   class DemPoint
   {
   public:
-    /// stress_free_when_apart: a packing that came apart answers sigma = 0, PointAnswer::apart (else
-    /// the answer fails).
-    explicit DemPoint(const micro::Rve<dim, Law> &rve, bool stress_free_when_apart = false);
+    /// apart_rule: what a packing that came apart answers (ApartRule).
+    explicit DemPoint(const micro::Rve<dim, Law> &rve, ApartRule apart_rule = ApartRule::cut_back);
 
     /// Finite strain: apply and probe take H = F - I (the cell driven to F H0 along a constant velocity
     /// gradient, micro::Rve::apply_deformation) and answer P = J sigma F^-T.
@@ -99,7 +107,7 @@ namespace fe2dem::coupling
     micro::IntegrationParameters setup_integration_;
     double               trial_steps_ = 0, committed_steps_ = 0;
     bool                 finite_strain_ = false;
-    bool                 stress_free_when_apart_ = false;
+    ApartRule            apart_rule_ = ApartRule::cut_back;
     /// the committed state's elastic network, built at the first quiet_answer after a commit
     mutable std::shared_ptr<const micro::ElasticNetwork<dim>> network_;
   };

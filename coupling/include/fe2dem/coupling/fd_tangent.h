@@ -268,7 +268,7 @@ namespace fe2dem::coupling
       return a;
     };
     // a probe that came apart (answered stress free) is no point of the tangent's curve: as a failed one
-    auto failed = [](const auto &a) { return a.status == MaterialStatus::failed || a.apart; };
+    auto failed = [](const auto &a) { return a.status == MaterialStatus::failed || a.stress_free; };
     for (const auto &[k, l] : finite ? gradient_directions<dim>() : strain_directions<dim>())
       {
         if (!excited(k, l))

@@ -92,7 +92,8 @@ namespace fe2dem::coupling
     MaterialStatus status = MaterialStatus::converged;
     std::string    message;
     double         work = 0; ///< e.g. DEM steps
-    bool           apart = false; ///< a DEM packing that came apart, answered stress free (no tangent)
+    bool           apart = false; ///< a DEM packing that came apart (counted as points_apart)
+    bool           stress_free = false; ///< apart and answered sigma = 0 with a zero tangent, unprobed
   };
 
   /// Collective in distributed implementations: every rank calls every member in the same order.

@@ -540,7 +540,7 @@ namespace fe2dem::coupling
       double migrated = 0; ///< points sent to another rank by rebalance()
       double relaxed = 0, relaxed_fallbacks = 0; ///< relaxed tangents given, and probed instead (none there)
       double quiet = 0, quiet_violations = 0; ///< trials answered quietly, commits whose DEM answer differed
-      double apart = 0; ///< answers of packings that came apart, stress free (DemRveParameters::apart_stress_free)
+      double apart = 0; ///< answers of packings that came apart (DemRveParameters::apart_rule)
     };
 
     /// A new point with the pool's kinematics.
@@ -693,11 +693,10 @@ namespace fe2dem::coupling
         ++stats_.not_converged;
       const bool wants_tangent = request.need_tangent != TangentRequest::none;
       bool answered = false;
-      if (a.apart) // a packing that came apart, answered stress free: no stiffness, no probes
-        {
-          ++stats_.apart;
-          w.tangent = Tensor4<dim>{}, answered = true;
-        }
+      if (a.apart)
+        ++stats_.apart;
+      if (a.stress_free) // a packing that came apart, answered stress free: no stiffness, no probes
+        w.tangent = Tensor4<dim>{}, answered = true;
       if constexpr (has_quiet_answer<Point>::value)
         if (wants_tangent && parameters_.skip_quiet_points)
           {
