@@ -511,6 +511,7 @@ TEST(PointPool, APackingThatCameApartAnswersTheStressItsContactsCarryWhereTheRul
   ASSERT_NE(answers[0].status, MaterialStatus::failed) << answers[0].message;
   EXPECT_EQ(answers[0].stress, opened.stress);
   EXPECT_EQ(statistics(pool).at("points_apart"), n_ranks());
+  EXPECT_EQ(statistics(pool).at("tangent_probes"), 0.0); // a gas's tangent: the affine one of its contacts
   pool.commit();
 }
 

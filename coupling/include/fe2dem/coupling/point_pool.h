@@ -725,6 +725,10 @@ namespace fe2dem::coupling
             else
               ++stats_.relaxed_fallbacks; // probed below
           }
+      // a packing that came apart and answers its own stress (ApartRule::relaxed_stress) without a network
+      // tangent: the affine one of the contacts it has left, not probes of a gas that does not come to rest
+      if (!answered && wants_tangent && a.apart && a.status != MaterialStatus::failed)
+        w.tangent = e.point.affine_tangent(), answered = true;
       if (wants_tangent && a.status != MaterialStatus::failed && !answered)
         {
           const bool fresh = parameters_.strategy == TangentStrategy::full_newton ||
