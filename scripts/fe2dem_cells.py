@@ -64,13 +64,49 @@ class Cells:
             out.append(sum(array.GetValue(ids.GetId(k)) for k in range(ids.GetNumberOfIds())) / ids.GetNumberOfIds())
         return out
 
+    def strain_from_displacement(self):
+        """Per output cell, the symmetric part of the gradient of the linear least-squares fit of the
+        'displacement' at its points (a parallelogram's mean gradient), or None without that field.
+        deal.II writes a Q2 cell as 2^dim sub-cells: this strain resolves half a cell, where the cell
+        means of the strain field are constant over the whole cell."""
+        array = self.points.GetArray("displacement")
+        if array is None or array.GetNumberOfComponents() < self.dim:
+            return None
+        pts = self.grid.GetPoints()
+        names = ("xx", "yy", "xy") if self.dim == 2 else ("xx", "yy", "zz", "xy", "xz", "yz")
+        out = {k: [] for k in names}
+        n = self.dim + 1
+        for c in range(self.grid.GetNumberOfCells()):
+            ids = self.grid.GetCell(c).GetPointIds()
+            rows = [(1.0,) + pts.GetPoint(ids.GetId(k))[:self.dim] for k in range(ids.GetNumberOfIds())]
+            us = [array.GetTuple(ids.GetId(k))[:self.dim] for k in range(ids.GetNumberOfIds())]
+            # normal equations (X^T X) [a; G^T] = X^T U, by Gauss-Jordan elimination
+            m = [[sum(r[i] * r[j] for r in rows) for j in range(n)] +
+                 [sum(r[i] * u[d] for r, u in zip(rows, us)) for d in range(self.dim)] for i in range(n)]
+            for i in range(n):
+                pivot = max(range(i, n), key=lambda k: abs(m[k][i]))
+                m[i], m[pivot] = m[pivot], m[i]
+                for k in range(n):
+                    if k != i:
+                        f = m[k][i] / m[i][i]
+                        m[k] = [a - f * b for a, b in zip(m[k], m[i])]
+            grad = [[m[1 + j][n + d] / m[1 + j][1 + j] for j in range(self.dim)] for d in range(self.dim)]  # du_d/dx_j
+            axis = {"x": 0, "y": 1, "z": 2}
+            for k in names:
+                a, b = axis[k[0]], axis[k[1]]
+                out[k].append(0.5 * (grad[a][b] + grad[b][a]))
+        return out
+
     def maximum_shear_strain(self):
         """gamma = e_max - e_min, the diameter of the largest Mohr circle of strain: in 2D
-        sqrt((e_xx - e_yy)^2 + 4 e_xy^2), in 3D from the principal strains."""
+        sqrt((e_xx - e_yy)^2 + 4 e_xy^2), in 3D from the principal strains. From the displacement where
+        the file has it (strain_from_displacement), else from the cell means of the strain field."""
+        from_u = self.strain_from_displacement()
+        get = (lambda k: from_u[k]) if from_u else (lambda k: self.values("strain_" + k))
         if self.dim == 2:
-            exx, eyy, exy = self.values("strain_xx"), self.values("strain_yy"), self.values("strain_xy")
+            exx, eyy, exy = get("xx"), get("yy"), get("xy")
             return [math.sqrt((a - b) ** 2 + 4 * c * c) for a, b, c in zip(exx, eyy, exy)]
-        e = {k: self.values("strain_" + k) for k in ("xx", "yy", "zz", "xy", "xz", "yz")}
+        e = {k: get(k) for k in ("xx", "yy", "zz", "xy", "xz", "yz")}
         out = []
         for c in range(len(self.centres)):
             principal = symmetric_eigenvalues(e["xx"][c], e["yy"][c], e["zz"][c], e["xy"][c], e["xz"][c], e["yz"][c])

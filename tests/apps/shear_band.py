@@ -124,6 +124,82 @@ if r and r["peak"]:
 elif r:
     check(False, "history.csv next to the .pvtu: no peak angles reported")
 
+# the width: a Gaussian band of FWHM 0.015 at 56 deg (the cell means of gamma, 8 x 8 samples a cell) on
+# two meshes gives its FWHM within 10 % on both, the cell averaging taken out
+def gaussian_band(angle_deg, fwhm, x0=0.025, y0=0.05, background=0.01, peak=0.03):
+    nx, ny = -math.sin(math.radians(angle_deg)), math.cos(math.radians(angle_deg))
+    s = fwhm / (2 * math.sqrt(2 * math.log(2)))
+    return lambda x, y: background + (peak - background) * math.exp(-0.5 * ((nx * (x - x0) + ny * (y - y0)) / s) ** 2)
+
+
+def cell_mean(f, nx, ny, width=0.05, height=0.1, samples=8):
+    hx, hy = width / nx, height / ny
+
+    def mean(xc, yc):
+        pts = [(xc + ((i + 0.5) / samples - 0.5) * hx, yc + ((j + 0.5) / samples - 0.5) * hy)
+               for i in range(samples) for j in range(samples)]
+        return sum(f(x, y) for x, y in pts) / len(pts)
+    return mean
+
+
+for mesh in ((8, 16), (16, 32)):
+    r = run(write_case(os.path.join(work, "width_%d" % mesh[0]), cell_mean(gaussian_band(56.0, 0.015), *mesh),
+                       nx=mesh[0], ny=mesh[1]))
+    if r:
+        w = r["band"]["width"]
+        check(w is not None and abs(w - 0.015) < 0.1 * 0.015, "band of FWHM 0.015 on %d x %d: width %s" % (mesh + (w,)))
+
+
+# the strain from the displacement (deal.II's Q2 output: each cell as 2 x 2 sub-cells, the exact
+# displacement at their points): a homogeneous u = A x gives its strain exactly, and a shear band
+# u = t Gamma(n . x) (Gamma' = gamma) its FWHM
+def write_displacement_case(folder, u_of, nx, ny, width=0.05, height=0.1):
+    os.makedirs(folder, exist_ok=True)
+    points, grid = vtk.vtkPoints(), vtk.vtkUnstructuredGrid()
+    arrays = {"displacement": vtk.vtkDoubleArray(), "strain_xx": vtk.vtkDoubleArray()}
+    arrays["displacement"].SetNumberOfComponents(3)
+    for n, a in arrays.items():
+        a.SetName(n)
+    hx, hy = width / nx, height / ny
+    for j in range(ny):
+        for i in range(nx):
+            quad = vtk.vtkQuad()
+            for k, (dx, dy) in enumerate(((0, 0), (1, 0), (1, 1), (0, 1))):
+                x, y = (i + dx) * hx, (j + dy) * hy
+                quad.GetPointIds().SetId(k, points.InsertNextPoint(x, y, 0.0))
+                ux, uy = u_of(x, y)
+                arrays["displacement"].InsertNextTuple3(ux, uy, 0.0)
+                arrays["strain_xx"].InsertNextValue(0.0)  # a cell-mean field that would say: no strain
+            grid.InsertNextCell(quad.GetCellType(), quad.GetPointIds())
+    return write_pvtu(folder, points, grid, arrays)
+
+
+sys.path.insert(0, scripts)
+from fe2dem_cells import Cells  # noqa: E402
+
+homogeneous = Cells(write_displacement_case(os.path.join(work, "u_linear"),
+                                            lambda x, y: (2e-3 * x + 1e-3 * y, -3e-3 * y + 5e-4 * x), 4, 8))
+e = homogeneous.strain_from_displacement()
+check(all(abs(v - 2e-3) < 1e-8 for v in e["xx"]) and all(abs(v + 3e-3) < 1e-8 for v in e["yy"]) and
+      all(abs(v - 7.5e-4) < 1e-8 for v in e["xy"]), "strain from u = A x (float32 points): %s" % {k: e[k][0] for k in e})
+angle, fwhm = 56.0, 0.015
+nb, tb = (-math.sin(math.radians(angle)), math.cos(math.radians(angle))), (math.cos(math.radians(angle)), math.sin(math.radians(angle)))
+s_b = fwhm / (2 * math.sqrt(2 * math.log(2)))
+
+
+def sheared(x, y):  # gamma(d) = 0.02 exp(-d^2 / (2 s^2)): Gamma = 0.02 s sqrt(pi / 2) erf(d / (s sqrt 2))
+    d = nb[0] * (x - 0.025) + nb[1] * (y - 0.05)
+    g = 0.02 * s_b * math.sqrt(math.pi / 2) * math.erf(d / (s_b * math.sqrt(2)))
+    return tb[0] * g, tb[1] * g
+
+
+r = run(write_displacement_case(os.path.join(work, "u_band"), sheared, 16, 32))
+if r:
+    w = r["band"]["width"]
+    check(abs(r["band"]["angle"] - angle) <= 4.0, "displacement band at %g deg found at %g" % (angle, r["band"]["angle"]))
+    check(w is not None and abs(w - fwhm) < 0.1 * fwhm, "displacement band of FWHM %g: width %s" % (fwhm, w))
+
+
 # a band next to a boundary layer: the high cells of the upper left column (as in biaxial_2d at 2.5 %)
 # make a strip that grazes along the left side the strongest, but it is that side, not a band
 def band_and_edge(x, y):
