@@ -510,9 +510,12 @@ TEST(PointPool, APackingThatCameApartAnswersTheStressItsContactsCarryWhereTheRul
   pool.evaluate(requests, true, answers);
   ASSERT_NE(answers[0].status, MaterialStatus::failed) << answers[0].message;
   EXPECT_EQ(answers[0].stress, opened.stress);
-  EXPECT_EQ(statistics(pool).at("points_apart"), n_ranks());
-  EXPECT_EQ(statistics(pool).at("tangent_probes"), 0.0); // a gas's tangent: the affine one of its contacts
+  const auto s = statistics(pool); // one call: it starts the next step's counts
+  EXPECT_EQ(s.at("points_apart"), n_ranks());
+  EXPECT_EQ(s.at("tangent_probes"), 0.0); // a gas's tangent: the affine one of its contacts
+  EXPECT_EQ(s.at("points_apart_committed"), 0.0);
   pool.commit();
+  EXPECT_EQ(statistics(pool).at("points_apart_committed"), n_ranks()); // the state: apart until it jams again
 }
 
 TEST(DemPoint, AStateMovedAsBytesContinuesBitwise)

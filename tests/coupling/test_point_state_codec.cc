@@ -20,6 +20,8 @@ namespace
     r.committed_work   = 4321;
     r.tangent_valid    = true;
     r.cost             = 0.125;
+    r.apart            = cell % 2 == 1; // one record apart, one not
+    r.quiet            = true;
     for (std::size_t k = 0; k < n_bytes; ++k)
       r.point_bytes.push_back(static_cast<char>(k * 7));
     return r;
@@ -36,6 +38,8 @@ namespace
     EXPECT_EQ(a.tangent_strain, b.tangent_strain);
     EXPECT_EQ(a.tangent, b.tangent);
     EXPECT_EQ(a.cost, b.cost);
+    EXPECT_EQ(a.quiet, b.quiet);
+    EXPECT_EQ(a.apart, b.apart);
     EXPECT_EQ(a.point_bytes, b.point_bytes);
   }
 } // namespace

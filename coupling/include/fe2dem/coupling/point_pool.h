@@ -417,11 +417,15 @@ namespace fe2dem::coupling
       double sum[2], max[4];
       MPI_Allreduce(local, sum, 2, MPI_DOUBLE, MPI_SUM, comm_);
       MPI_Allreduce(local, max, 4, MPI_DOUBLE, MPI_MAX, comm_);
-      double counts_local[12] = {stats_.evaluations, stats_.probes,   stats_.not_converged, stats_.one_sided,
+      double apart_committed = 0; // points whose committed answer came apart: a state, not per step
+      for (const auto &e : owned_)
+        apart_committed += e.committed_answer.apart ? 1.0 : 0.0;
+      double counts_local[13] = {stats_.evaluations, stats_.probes,   stats_.not_converged, stats_.one_sided,
                                  stats_.migrated,    stats_.raised,   stats_.relaxed,       stats_.relaxed_fallbacks,
-                                 stats_.quiet,       stats_.quiet_violations, stats_.apart, stats_.skipped};
-      double counts[12];
-      MPI_Allreduce(counts_local, counts, 12, MPI_DOUBLE, MPI_SUM, comm_);
+                                 stats_.quiet,       stats_.quiet_violations, stats_.apart, stats_.skipped,
+                                 apart_committed};
+      double counts[13];
+      MPI_Allreduce(counts_local, counts, 13, MPI_DOUBLE, MPI_SUM, comm_);
       stats_ = Statistics{};
       const double mean_seconds = sum[1] / n_ranks_;
       return {{parameters_.work_name, sum[0]},
@@ -430,6 +434,7 @@ namespace fe2dem::coupling
               {"unexcited_probe_directions", counts[11]},
               {"points_not_converged", counts[2]},
               {"points_apart", counts[10]},
+              {"points_apart_committed", counts[12]},
               {"one_sided_tangents", counts[3]},
               {"raised_tangents", counts[5]},
               {"relaxed_tangents", counts[6]},
@@ -565,6 +570,7 @@ namespace fe2dem::coupling
       r.tangent          = e.tangent;
       r.cost             = e.cost;
       r.quiet            = e.was_quiet;
+      r.apart            = e.committed_answer.apart;
       r.point_bytes      = e.point.save();
       return encode_point_state<dim>(r);
     }
@@ -578,6 +584,7 @@ namespace fe2dem::coupling
       e.committed_answer.stress = r.committed_stress;
       e.committed_answer.status = r.committed_status;
       e.committed_answer.work   = r.committed_work;
+      e.committed_answer.apart  = r.apart;
       e.tangent_valid           = r.tangent_valid;
       e.tangent_strain          = r.tangent_strain;
       e.tangent                 = r.tangent;

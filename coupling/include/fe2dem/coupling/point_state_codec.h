@@ -26,6 +26,7 @@ namespace fe2dem::coupling
     Tensor4<dim>      tangent{};
     double            cost = 0; ///< the point's smoothed measured cost
     bool              quiet = false; ///< its last step was answered by its elastic network (point_pool.h)
+    bool              apart = false; ///< its committed answer came apart (PointAnswer::apart)
     std::vector<char> point_bytes; ///< Point::save()
   };
 
@@ -35,7 +36,7 @@ namespace fe2dem::coupling
     struct PointStateHeader
     {
       std::uint64_t cell;
-      std::uint32_t q, flags; ///< flags: 1 = quiet (0 in files written before it)
+      std::uint32_t q, flags; ///< flags: 1 = quiet, 2 = apart (0 in files written before them)
       std::uint64_t size;
       Tensor2<dim>  strain, stress;
       int           status, tangent_valid;
@@ -61,7 +62,7 @@ namespace fe2dem::coupling
     h.tangent_strain = r.tangent_strain;
     h.tangent        = r.tangent;
     h.cost           = r.cost;
-    h.flags          = r.quiet ? 1u : 0u;
+    h.flags          = (r.quiet ? 1u : 0u) | (r.apart ? 2u : 0u);
     std::vector<char> bytes;
     bytes.reserve(sizeof h + r.point_bytes.size());
     const char *header = reinterpret_cast<const char *>(&h);
@@ -93,6 +94,7 @@ namespace fe2dem::coupling
     r.tangent          = h.tangent;
     r.cost             = h.cost;
     r.quiet            = (h.flags & 1u) != 0;
+    r.apart            = (h.flags & 2u) != 0;
     r.point_bytes.assign(bytes.begin() + at, bytes.begin() + at + h.size);
     if (next)
       *next = at + h.size;
