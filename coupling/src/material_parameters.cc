@@ -20,6 +20,22 @@ namespace fe2dem::coupling
   {
     Eigen::MatrixXd parse_matrix(const std::string &text, int n);
 
+    /// The function of x, y, z of 'yield stress factor', or an InputError naming it.
+    std::shared_ptr<dealii::FunctionParser<3>> yield_stress_factor_function(const std::string &text)
+    {
+      auto f = std::make_shared<dealii::FunctionParser<3>>(1);
+      try
+        {
+          f->initialize("x,y,z", text, {{"pi", dealii::numbers::PI}});
+          f->value(dealii::Point<3>()); // muparser reports a syntax error at the first evaluation
+        }
+      catch (const dealii::ExceptionBase &)
+        {
+          throw base::InputError("Material/yield stress factor: cannot evaluate '" + text + "' as an expression of x, y, z");
+        }
+      return f;
+    }
+
     template <int dim>
     std::unique_ptr<MaterialEvaluator<dim>> create_linear_elastic(const MaterialParameters &m, MPI_Comm, PointStates)
     {
@@ -42,17 +58,7 @@ namespace fe2dem::coupling
                                   m.residual_yield_stress};
       if (dealii::Utilities::trim(m.yield_stress_factor) == "1")
         return std::make_unique<VonMisesMaterial<dim>>(vm);
-      auto f = std::make_shared<dealii::FunctionParser<3>>(1);
-      try
-        {
-          f->initialize("x,y,z", m.yield_stress_factor, {{"pi", dealii::numbers::PI}});
-          f->value(dealii::Point<3>()); // muparser reports a syntax error at the first evaluation
-        }
-      catch (const dealii::ExceptionBase &e)
-        {
-          throw base::InputError("Material/yield stress factor: cannot evaluate '" + m.yield_stress_factor +
-                                 "' as an expression of x, y, z");
-        }
+      const auto f = yield_stress_factor_function(m.yield_stress_factor);
       return std::make_unique<VonMisesMaterial<dim>>(
         vm, [f](const std::array<double, 3> &x) { return f->value(dealii::Point<3>(x[0], x[1], x[2])); });
     }
@@ -128,6 +134,8 @@ namespace fe2dem::coupling
     hardening_modulus = prm.get_double("hardening modulus");
     residual_yield_stress = prm.get_double("residual yield stress");
     yield_stress_factor   = prm.get("yield stress factor");
+    if (model != "von mises") // unused there, a typo all the same (von mises parses it when it is created)
+      yield_stress_factor_function(yield_stress_factor);
     prm.enter_subsection("DEM RVE");
     if (model == "dem rve")
       dem.parse(prm);

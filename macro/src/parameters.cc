@@ -1,7 +1,9 @@
 #include <fe2dem/macro/parameters.h>
 #include <fe2dem/base/errors.h>
 
+#include <deal.II/base/function_parser.h>
 #include <deal.II/base/parameter_handler.h>
+#include <deal.II/lac/vector.h>
 #include <deal.II/base/utilities.h>
 
 #include <cmath>
@@ -45,6 +47,27 @@ namespace fe2dem::macro
       return v;
     }
   } // namespace
+
+  void check_expression_syntax(const std::string &text, const std::string &variables, const std::string &constants,
+                               const std::string &parameter)
+  {
+    // the names of 'function constants' (their values are checked where the functions are built)
+    std::map<std::string, double> names{{"pi", 0.0}};
+    for (const auto &item : dealii::Utilities::split_string_list(constants, ','))
+      names[dealii::Utilities::trim(item.substr(0, item.find('=')))] = 0.0;
+    const auto                    expressions = dealii::Utilities::split_string_list(text, ';');
+    dealii::FunctionParser<3>     f(std::max<std::size_t>(1, expressions.size()));
+    try
+      {
+        f.initialize(variables, expressions.empty() ? std::vector<std::string>{""} : expressions, names, true);
+        dealii::Vector<double> v(f.n_components);
+        f.vector_value(dealii::Point<3>(), v); // muparser reports a syntax error at the first evaluation
+      }
+    catch (const dealii::ExceptionBase &)
+      {
+        throw InputError(parameter + ": cannot evaluate '" + text + "' as expressions of " + variables);
+      }
+  }
 
   std::vector<std::string> split_expressions(const std::string &text, unsigned int n, const std::string &parameter)
   {
@@ -256,6 +279,8 @@ namespace fe2dem::macro
               c.point = doubles(prm.get("point"), dim, where + "/point");
             conditions.push_back(c);
           }
+        else // an unused slot's function is not built: its syntax is still checked, as a typo's
+          check_expression_syntax(prm.get("function"), "x,y,z,t", constants, where + "/function");
         prm.leave_subsection();
       }
     // One displacement component of one boundary id is prescribed once.

@@ -56,6 +56,8 @@ L|s/set second gradient penalty = 4e8/set second gradient penalty = 0/|second gr
 L|s/set degree                  = 2/set degree = 1/|second gradient modulus > 0 needs degree >= 2
 L|s/set yield stress factor   = .*/set yield stress factor = y - 0.5/|Material/yield stress factor: -0.
 L|s/set yield stress factor   = .*/set yield stress factor = 1 +* y/|Material/yield stress factor: cannot evaluate
+B|$a subsection Material\nset yield stress factor = 1..2\nend|Material/yield stress factor: cannot evaluate '1..2'
+B|$a subsection Boundary conditions\nsubsection Boundary 6\nset function = garbage\nend\nend|Boundary conditions/Boundary 6/function: cannot evaluate 'garbage'
 CASES
 
 out=$(run1 "$work/missing.prm" 2>&1); rc=$?
