@@ -5,6 +5,7 @@
 #include <fe2dem/micro/packing_file.h>
 #include <fe2dem/micro/state_bytes.h>
 
+#include <cmath>
 #include <cstring>
 #include <iomanip>
 #include <map>
@@ -335,7 +336,21 @@ namespace fe2dem::coupling
       if (p.initialisation == "one packing" || p.packing == "file")
         get(p.seed); // every rank prepares it now, so that bad input stops every rank at once
       auto make_factory = [p, law, get](PointStates states) {
-        return [p, law, get, states](const MaterialPointId &id) {
+        return [p, law, get, states](const MaterialPointId &id, const std::array<double, 3> &x) {
+          typename Law::Parameters point_law = law;
+          double                   factor    = 1;
+          if (p.friction_factor_at)
+            {
+              factor = p.friction_factor_at(x);
+              if (!(factor >= 0) || !std::isfinite(factor))
+                {
+                  std::ostringstream s;
+                  s << "Material/DEM RVE/friction factor = '" << p.friction_factor << "' is " << factor << " at ("
+                    << x[0] << ", " << x[1] << ", " << x[2] << "): it must be finite and >= 0";
+                  throw InputError(s.str());
+                }
+              point_law.friction *= factor;
+            }
           std::uint64_t seed = p.seed;
           if (p.packing == "generate" && p.initialisation == "ensemble")
             seed = p.seed + 1000 * (mix(id.cell * 64 + id.q) % p.ensemble_size);
@@ -343,9 +358,14 @@ namespace fe2dem::coupling
             {
               // Used once: not cached, the point holds the only copy.
               seed = p.seed + 1000 * (1 + mix(id.cell * 64 + id.q) % 1000000007ull);
-              return DemPoint<dim, Law>(prepare<dim, Law>(p, law, seed, states), p.apart_rule);
+              return DemPoint<dim, Law>(prepare<dim, Law>(p, point_law, seed, states), p.apart_rule);
             }
-          return DemPoint<dim, Law>(get(seed), p.apart_rule);
+          if (factor == 1)
+            return DemPoint<dim, Law>(get(seed), p.apart_rule);
+          DemSystem<dim, Law> system = get(seed).committed(); // the shared packing with this point's friction
+          system.set_law_parameters(point_law);
+          system.compute_forces();
+          return DemPoint<dim, Law>(Rve<dim, Law>(system, p.rve), p.apart_rule);
         };
       };
       PoolParameters pool = p.pool;

@@ -20,8 +20,8 @@ namespace fe2dem::coupling
   {
     Eigen::MatrixXd parse_matrix(const std::string &text, int n);
 
-    /// The function of x, y, z of 'yield stress factor', or an InputError naming it.
-    std::shared_ptr<dealii::FunctionParser<3>> yield_stress_factor_function(const std::string &text)
+    /// The function of x, y, z of the parameter `name` (its prm path), or an InputError naming it.
+    std::shared_ptr<dealii::FunctionParser<3>> position_function(const std::string &name, const std::string &text)
     {
       auto f = std::make_shared<dealii::FunctionParser<3>>(1);
       try
@@ -31,7 +31,7 @@ namespace fe2dem::coupling
         }
       catch (const dealii::ExceptionBase &)
         {
-          throw base::InputError("Material/yield stress factor: cannot evaluate '" + text + "' as an expression of x, y, z");
+          throw base::InputError(name + ": cannot evaluate '" + text + "' as an expression of x, y, z");
         }
       return f;
     }
@@ -58,7 +58,7 @@ namespace fe2dem::coupling
                                   m.residual_yield_stress};
       if (dealii::Utilities::trim(m.yield_stress_factor) == "1")
         return std::make_unique<VonMisesMaterial<dim>>(vm);
-      const auto f = yield_stress_factor_function(m.yield_stress_factor);
+      const auto f = position_function("Material/yield stress factor", m.yield_stress_factor);
       return std::make_unique<VonMisesMaterial<dim>>(
         vm, [f](const std::array<double, 3> &x) { return f->value(dealii::Point<3>(x[0], x[1], x[2])); });
     }
@@ -135,10 +135,12 @@ namespace fe2dem::coupling
     residual_yield_stress = prm.get_double("residual yield stress");
     yield_stress_factor   = prm.get("yield stress factor");
     if (model != "von mises") // unused there, a typo all the same (von mises parses it when it is created)
-      yield_stress_factor_function(yield_stress_factor);
+      position_function("Material/yield stress factor", yield_stress_factor);
     prm.enter_subsection("DEM RVE");
     if (model == "dem rve")
       dem.parse(prm);
+    else // unused there, a typo all the same
+      position_function("Material/DEM RVE/friction factor", prm.get("friction factor"));
     prm.leave_subsection();
     prm.leave_subsection();
   }
@@ -202,6 +204,10 @@ namespace fe2dem::coupling
     prm.declare_entry("compaction friction", "0", Double(0), "generate: friction during compaction (0: dense)");
     prm.declare_entry("compaction local damping", "0.2", Double(0, 0.99), "generate: Cundall damping of the compaction");
     prm.declare_entry("loading local damping", "0.1", Double(0, 0.99), "Cundall damping while driven by the macro strain");
+    prm.declare_entry("friction factor", "1", Anything(),
+                      "an expression of x, y, z (>= 0) that scales the contact law's friction coefficient at each "
+                      "material point, e.g. a weak zone that places a shear band "
+                      "'1 - 0.3 * exp(-((x - 0.025)^2 + (y - 0.05)^2) / 0.01^2)'; 1: every point the same");
     prm.declare_entry("when the packing comes apart", "cut back", Selection("cut back|stress free|relaxed stress"),
                       "an answer whose packing has no load-bearing network left (no contacts, Z_m below dim + 1, or "
                       "fewer than half the particles in the network): cut back fails it, so that the macro step "
@@ -295,6 +301,13 @@ namespace fe2dem::coupling
     compaction_friction  = prm.get_double("compaction friction");
     compaction_damping   = prm.get_double("compaction local damping");
     loading_damping      = prm.get_double("loading local damping");
+    friction_factor = prm.get("friction factor");
+    friction_factor_at = nullptr;
+    if (dealii::Utilities::trim(friction_factor) != "1")
+      {
+        const auto f       = position_function("Material/DEM RVE/friction factor", friction_factor);
+        friction_factor_at = [f](const std::array<double, 3> &x) { return f->value(dealii::Point<3>(x[0], x[1], x[2])); };
+      }
     const std::string apart = prm.get("when the packing comes apart");
     apart_rule = apart == "stress free" ? ApartRule::stress_free : apart == "relaxed stress" ? ApartRule::relaxed_stress
                                                                                            : ApartRule::cut_back;

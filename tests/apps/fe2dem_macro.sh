@@ -57,6 +57,9 @@ L|s/set degree                  = 2/set degree = 1/|second gradient modulus > 0 
 L|s/set yield stress factor   = .*/set yield stress factor = y - 0.5/|Material/yield stress factor: -0.
 L|s/set yield stress factor   = .*/set yield stress factor = 1 +* y/|Material/yield stress factor: cannot evaluate
 B|$a subsection Material\nset yield stress factor = 1..2\nend|Material/yield stress factor: cannot evaluate '1..2'
+B|$a subsection Material\nsubsection DEM RVE\nset friction factor = 1 - 2*(x < 1)\nend\nend|Material/DEM RVE/friction factor = '1 - 2*(x < 1)' is -1 at (
+B|$a subsection Material\nsubsection DEM RVE\nset friction factor = 1..2\nend\nend|Material/DEM RVE/friction factor: cannot evaluate '1..2'
+L|$a subsection Material\nsubsection DEM RVE\nset friction factor = x +\nend\nend|Material/DEM RVE/friction factor: cannot evaluate 'x +'
 B|$a subsection Boundary conditions\nsubsection Boundary 6\nset function = garbage\nend\nend|Boundary conditions/Boundary 6/function: cannot evaluate 'garbage'
 CASES
 

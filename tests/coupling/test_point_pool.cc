@@ -846,3 +846,102 @@ TEST(PointPool, ProbesFailingOnBothSidesAreRetriedSmallerThenTheTangentIsAffine)
     }
 }
 
+
+TEST(DemRveMaterial, AFrictionFactorOfThePositionScalesThePointsFrictionWhereverThePointIsOwned)
+{
+  // `friction factor` (issue 26, 3): frictionless points at x < 0.5, the others the law's mu = 0.5; every
+  // rank learns the positions in setup, so a migrated point and a restarted pool rebuild the same law.
+  using Law = fe2dem::micro::LinearSpringDashpot;
+  DemRveParameters p;
+  p.n_particles            = 60;
+  p.contact_law            = Law::Parameters{};
+  p.rve.loading_steps      = 500;
+  p.friction_factor        = "x < 0.5 ? 0 : 1";
+  p.friction_factor_at     = [](const std::array<double, 3> &x) { return x[0] < 0.5 ? 0.0 : 1.0; };
+  const auto ids           = local_ids(2);
+  auto       position_of   = [](const MaterialPointId &id) { return std::array<double, 3>{id.cell % 2 ? 0.25 : 0.75, 0, 0}; };
+  std::vector<std::array<double, 3>> positions;
+  for (const auto &id : ids)
+    positions.push_back(position_of(id));
+  auto make = [&](bool placed) {
+    auto m = make_dem_rve_material<2>(p, MPI_COMM_WORLD);
+    if (placed)
+      m->set_point_positions(positions);
+    m->setup(ids);
+    return m;
+  };
+  auto moving = make(true), staying = make(true);
+  std::vector<MaterialRequest<2>> requests;
+  for (const auto &id : ids)
+    requests.push_back({id, Tensor2<2>{1e-3, 0, 0, -1e-3}});
+  std::vector<MaterialResponse<2>> a, b;
+  for (auto *m : {moving.get(), staying.get()})
+    {
+      m->evaluate(requests, false, a);
+      m->commit();
+    }
+  // One packing at every point: the deviatoric stress differs by the position alone.
+  double q_range[2][2] = {{1e300, 0}, {1e300, 0}}; // [frictional][min, max]
+  for (std::size_t k = 0; k < ids.size(); ++k)
+    {
+      ASSERT_NE(a[k].status, MaterialStatus::failed) << a[k].message;
+      const double q = std::abs(a[k].stress[0] - a[k].stress[3]);
+      auto        &r = q_range[position_of(ids[k])[0] >= 0.5];
+      r[0] = std::min(r[0], q), r[1] = std::max(r[1], q);
+    }
+  double lowest[2], highest[2];
+  for (int f : {0, 1})
+    {
+      MPI_Allreduce(&q_range[f][0], &lowest[f], 1, MPI_DOUBLE, MPI_MIN, MPI_COMM_WORLD);
+      MPI_Allreduce(&q_range[f][1], &highest[f], 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+    }
+  EXPECT_EQ(lowest[0], highest[0]);
+  EXPECT_EQ(lowest[1], highest[1]);
+  EXPECT_LT(highest[0], 0.8 * lowest[1]) << "frictionless " << highest[0] << ", frictional " << lowest[1];
+
+  auto &pool = dynamic_cast<PointPool<2, DemPoint<2, Law>> &>(*moving);
+  pool.reassign(opposite_owners(pool.n_points()));
+  EXPECT_EQ(moving->loaded_parameter_differences(), "");
+  for (auto &r : requests)
+    r.strain[0] *= 1.5;
+  moving->evaluate(requests, false, a);
+  staying->evaluate(requests, false, b);
+  for (std::size_t k = 0; k < ids.size(); ++k)
+    EXPECT_EQ(a[k].stress, b[k].stress);
+
+  // A restart loads the states into points of the same law; without the positions the law differs and
+  // the pool names the friction.
+  const auto states = all_saved_states<2>(*staying);
+  for (bool placed : {true, false})
+    {
+      auto restarted = make_dem_rve_material<2>(p, MPI_COMM_WORLD, PointStates::from_checkpoint);
+      if (placed)
+        restarted->set_point_positions(positions);
+      restarted->setup(ids);
+      for (const auto &id : restarted->held_points())
+        restarted->load_point(id, states.at(id));
+      const std::string d = restarted->loaded_parameter_differences();
+      int               differs = !d.empty(), any;
+      MPI_Allreduce(&differs, &any, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+      if (placed)
+        EXPECT_EQ(d, "");
+      else
+        {
+          EXPECT_EQ(any, 1); // (0, 0, 0): every point frictionless, half the states are not
+          if (!d.empty())
+            EXPECT_NE(d.find("friction"), std::string::npos) << d;
+        }
+    }
+
+  // A factor below 0 is refused by name on every rank.
+  p.friction_factor_at = [](const std::array<double, 3> &x) { return x[0] < 0.5 ? -1.0 : 1.0; };
+  try
+    {
+      make(true);
+      ADD_FAILURE() << "a negative friction factor was accepted";
+    }
+  catch (const fe2dem::base::InputError &e)
+    {
+      EXPECT_NE(std::string(e.what()).find("Material/DEM RVE/friction factor"), std::string::npos) << e.what();
+    }
+}

@@ -9,6 +9,8 @@
 #include <fe2dem/micro/network_tangent.h>
 #include <fe2dem/micro/rve.h>
 
+#include <array>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -41,6 +43,10 @@ namespace fe2dem::coupling
     double      preparation_pressure = 1e5, compaction_friction = 0, compaction_damping = 0.2;
     double      loading_damping = 0.1;
     ApartRule   apart_rule = ApartRule::cut_back; ///< when the packing comes apart
+    /// 'friction factor': the contact friction of the point at x is the law's times this (>= 0), e.g. a
+    /// weak zone that places the band (issue 26, 3); empty: 1 everywhere, the points unchanged.
+    std::string friction_factor = "1";
+    std::function<double(const std::array<double, 3> &)> friction_factor_at;
 
     micro::ContactLawParameters             contact_law; ///< the law and its parameters
     micro::IntegrationParameters            integration;

@@ -25,6 +25,7 @@
 #include <mpi.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -112,8 +113,15 @@ namespace fe2dem::coupling
   {
   public:
     using Factory = std::function<Point(const MaterialPointId &)>;
+    /// A point whose parameters depend on where it is (set_point_positions; (0, 0, 0) when none given).
+    /// Every rank learns every point's position in setup(), so a point moved to another rank is rebuilt
+    /// with the same parameters.
+    using PlacedFactory = std::function<Point(const MaterialPointId &, const std::array<double, 3> &)>;
 
     PointPool(MPI_Comm comm, Factory factory, const PoolParameters &parameters, std::string name)
+      : PointPool(comm, placed(std::move(factory)), parameters, std::move(name))
+    {}
+    PointPool(MPI_Comm comm, PlacedFactory factory, const PoolParameters &parameters, std::string name)
       : comm_(comm), factory_(std::move(factory)), parameters_(parameters), name_(std::move(name))
     {
       MPI_Comm_rank(comm_, &rank_);
@@ -143,16 +151,34 @@ namespace fe2dem::coupling
 
     /// The factory of points that a saved state overwrites at once (a point moved here by rebalance()):
     /// it may skip what the state replaces, e.g. a DEM packing's compaction. Default: the factory.
-    void set_loading_factory(Factory factory) { loading_factory_ = std::move(factory); }
+    void set_loading_factory(Factory factory) { loading_factory_ = placed(std::move(factory)); }
+    void set_loading_factory(PlacedFactory factory) { loading_factory_ = std::move(factory); }
+
+    void set_point_positions(const std::vector<std::array<double, 3>> &positions) override { positions_ = positions; }
 
     void setup(const std::vector<MaterialPointId> &local_points) override
     {
       // Every rank learns every id; the sorted list is cut into n_ranks contiguous ranges, so the
       // owner of a point depends on the set of points only, never on the mesh partition.
+      if (!positions_.empty() && positions_.size() != local_points.size())
+        throw std::logic_error(name_ + ": " + std::to_string(positions_.size()) + " positions for " +
+                               std::to_string(local_points.size()) + " material points");
+      struct Placed
+      {
+        MaterialPointId       id;
+        std::array<double, 3> x;
+      };
+      std::vector<Placed> mine_placed(local_points.size());
+      for (std::size_t k = 0; k < local_points.size(); ++k)
+        mine_placed[k] = Placed{local_points[k], positions_.empty() ? std::array<double, 3>{} : positions_[k]};
       std::vector<int> counts;
-      std::vector<std::vector<MaterialPointId>> to_all(n_ranks_, local_points);
-      all_ids_ = detail::exchange(comm_, to_all, counts);
-      std::sort(all_ids_.begin(), all_ids_.end());
+      std::vector<std::vector<Placed>> to_all(n_ranks_, mine_placed);
+      auto all = detail::exchange(comm_, to_all, counts);
+      std::sort(all.begin(), all.end(), [](const Placed &a, const Placed &b) { return a.id < b.id; });
+      all_ids_.resize(all.size());
+      all_positions_.resize(all.size());
+      for (std::size_t k = 0; k < all.size(); ++k)
+        all_ids_[k] = all[k].id, all_positions_[k] = all[k].x;
       if (std::adjacent_find(all_ids_.begin(), all_ids_.end()) != all_ids_.end())
         throw std::logic_error("material point ids are not unique across ranks");
       owned_.clear();
@@ -169,7 +195,7 @@ namespace fe2dem::coupling
         {
           try
             {
-              owned_.push_back(Entry{all_ids_[k], configured(factory_(all_ids_[k])), false, false, {}, {}, {}, {}, {}, {}, 0.0});
+              owned_.push_back(Entry{all_ids_[k], configured(factory_(all_ids_[k], all_positions_[k])), false, false, {}, {}, {}, {}, {}, {}, 0.0});
             }
           catch (const std::exception &e)
             {
@@ -355,7 +381,7 @@ namespace fe2dem::coupling
       for (std::size_t at = 0; at < incoming.size();)
         {
           const auto record = decode_point_state<dim>(incoming, at, &at);
-          Entry      e{record.id, configured((loading_factory_ ? loading_factory_ : factory_)(record.id)), false, false, {}, {}, {}, {}, {}, {}, 0.0};
+          Entry      e{record.id, configured((loading_factory_ ? loading_factory_ : factory_)(record.id, all_positions_[index_of(record.id)])), false, false, {}, {}, {}, {}, {}, {}, 0.0};
           unpack(record, e);
           kept.push_back(std::move(e));
         }
@@ -761,10 +787,17 @@ namespace fe2dem::coupling
 
     MPI_Comm                     comm_;
     int                          rank_ = 0, n_ranks_ = 1;
-    Factory                      factory_, loading_factory_;
+    static PlacedFactory placed(Factory f)
+    {
+      return [f = std::move(f)](const MaterialPointId &id, const std::array<double, 3> &) { return f(id); };
+    }
+
+    PlacedFactory                factory_, loading_factory_;
     PoolParameters               parameters_;
     std::string                  name_;
     std::vector<MaterialPointId> all_ids_;
+    std::vector<std::array<double, 3>> all_positions_;  ///< of all_ids_[k]
+    std::vector<std::array<double, 3>> positions_;      ///< of this rank's points, in setup's order
     std::vector<int>             owner_; ///< owner rank of all_ids_[k]
     std::vector<Entry>           owned_;
     unsigned long                n_commits_ = 0;
