@@ -48,26 +48,62 @@ namespace fe2dem::macro
     }
   } // namespace
 
-  void check_expression_syntax(const std::string &text, const std::string &variables, const std::string &constants,
-                               const std::string &parameter)
+  std::map<std::string, double> parse_function_constants(const std::string &text)
   {
-    // the names of 'function constants' (their values are checked where the functions are built)
-    std::map<std::string, double> names{{"pi", 0.0}};
-    for (const auto &item : dealii::Utilities::split_string_list(constants, ','))
-      names[dealii::Utilities::trim(item.substr(0, item.find('=')))] = 0.0;
-    const auto                    expressions = dealii::Utilities::split_string_list(text, ';');
-    dealii::FunctionParser<3>     f(std::max<std::size_t>(1, expressions.size()));
+    std::map<std::string, double> c{{"pi", dealii::numbers::PI}};
+    for (const auto &item : dealii::Utilities::split_string_list(text, ','))
+      {
+        const auto eq = item.find('=');
+        if (eq == std::string::npos)
+          throw InputError("Boundary conditions/function constants: '" + item + "' is not 'name=value'");
+        const std::string name = dealii::Utilities::trim(item.substr(0, eq));
+        try
+          {
+            c[name] = dealii::Utilities::string_to_double(dealii::Utilities::trim(item.substr(eq + 1)));
+          }
+        catch (...)
+          {
+            throw InputError("Boundary conditions/function constants: the value of '" + name + "' is not a number");
+          }
+        if (!std::isfinite(c[name]))
+          throw InputError("Boundary conditions/function constants: the value of '" + name + "' is not finite");
+      }
+    return c;
+  }
+
+  template <int dim>
+  std::unique_ptr<dealii::FunctionParser<dim>> make_function(const std::vector<std::string> &expressions,
+                                                             const std::map<std::string, double> &constants,
+                                                             const std::string &parameter)
+  {
+    auto f = std::make_unique<dealii::FunctionParser<dim>>(expressions.size());
     try
       {
-        f.initialize(variables, expressions.empty() ? std::vector<std::string>{""} : expressions, names, true);
-        dealii::Vector<double> v(f.n_components);
-        f.vector_value(dealii::Point<3>(), v); // muparser reports a syntax error at the first evaluation
+        f->initialize(dim == 2 ? "x,y,t" : "x,y,z,t", expressions, constants, true);
+        // Parse errors of muparser show up at the first evaluation: evaluate once here.
+        dealii::Vector<double> v(expressions.size());
+        f->vector_value(dealii::Point<dim>(), v);
       }
-    catch (const dealii::ExceptionBase &)
+    catch (const dealii::ExceptionBase &e)
       {
-        throw InputError(parameter + ": cannot evaluate '" + text + "' as expressions of " + variables);
+        std::ostringstream s;
+        e.print_info(s);
+        std::string msg = s.str();
+        while (!msg.empty() && std::isspace(static_cast<unsigned char>(msg.back())))
+          msg.pop_back();
+        std::string text = expressions.front();
+        for (std::size_t k = 1; k < expressions.size(); ++k)
+          text += "; " + expressions[k];
+        throw InputError(parameter + ": cannot evaluate '" + text + "': " + msg);
       }
+    return f;
   }
+  template std::unique_ptr<dealii::FunctionParser<2>> make_function<2>(const std::vector<std::string> &,
+                                                                       const std::map<std::string, double> &,
+                                                                       const std::string &);
+  template std::unique_ptr<dealii::FunctionParser<3>> make_function<3>(const std::vector<std::string> &,
+                                                                       const std::map<std::string, double> &,
+                                                                       const std::string &);
 
   std::vector<std::string> split_expressions(const std::string &text, unsigned int n, const std::string &parameter)
   {
@@ -279,8 +315,15 @@ namespace fe2dem::macro
               c.point = doubles(prm.get("point"), dim, where + "/point");
             conditions.push_back(c);
           }
-        else // an unused slot's function is not built: its syntax is still checked, as a typo's
-          check_expression_syntax(prm.get("function"), "x,y,z,t", constants, where + "/function");
+        else // an unused slot's function is not built: it is still checked, as a typo's
+          {
+            const auto e = dealii::Utilities::split_string_list(prm.get("function"), ';');
+            const auto checked = e.empty() ? std::vector<std::string>{""} : e;
+            if (dim == 2)
+              make_function<2>(checked, parse_function_constants(constants), where + "/function");
+            else
+              make_function<3>(checked, parse_function_constants(constants), where + "/function");
+          }
         prm.leave_subsection();
       }
     // One displacement component of one boundary id is prescribed once.

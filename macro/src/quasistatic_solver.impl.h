@@ -82,54 +82,6 @@ namespace fe2dem::macro
       return (std::uint64_t(children.size()) << 56) | code;
     }
 
-    inline std::map<std::string, double> parse_constants(const std::string &text)
-    {
-      std::map<std::string, double> c{{"pi", numbers::PI}};
-      for (const auto &item : Utilities::split_string_list(text, ','))
-        {
-          const auto eq = item.find('=');
-          if (eq == std::string::npos)
-            throw InputError("Boundary conditions/function constants: '" + item + "' is not 'name=value'");
-          const std::string name = Utilities::trim(item.substr(0, eq));
-          try
-            {
-              c[name] = Utilities::string_to_double(Utilities::trim(item.substr(eq + 1)));
-            }
-          catch (...)
-            {
-              throw InputError("Boundary conditions/function constants: the value of '" + name + "' is not a number");
-            }
-          if (!std::isfinite(c[name]))
-            throw InputError("Boundary conditions/function constants: the value of '" + name + "' is not finite");
-        }
-      return c;
-    }
-
-    template <int dim>
-    std::unique_ptr<FunctionParser<dim>> make_function(const std::vector<std::string> &expressions,
-                                                       const std::map<std::string, double> &constants,
-                                                       const std::string &parameter)
-    {
-      auto f = std::make_unique<FunctionParser<dim>>(expressions.size());
-      try
-        {
-          f->initialize(dim == 2 ? "x,y,t" : "x,y,z,t", expressions, constants, true);
-          // Parse errors of muparser show up at the first evaluation: evaluate once here.
-          Vector<double> v(expressions.size());
-          f->vector_value(Point<dim>(), v);
-        }
-      catch (const ExceptionBase &e)
-        {
-          std::ostringstream s;
-          e.print_info(s);
-          std::string msg = s.str();
-          while (!msg.empty() && std::isspace(static_cast<unsigned char>(msg.back())))
-            msg.pop_back();
-          throw InputError(parameter + ": cannot evaluate '" + std::accumulate(std::next(expressions.begin()), expressions.end(), expressions.front(), [](const std::string &a, const std::string &b) { return a + "; " + b; }) + "': " + msg);
-        }
-      return f;
-    }
-
     template <int dim>
     SymmetricTensor<2, dim> to_symmetric(const coupling::Tensor2<dim> &t)
     {

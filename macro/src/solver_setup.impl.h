@@ -102,7 +102,7 @@ namespace fe2dem::macro
         return s;
       };
 
-      const auto constants = parse_constants(prm.boundary_conditions.constants);
+      const auto constants = parse_function_constants(prm.boundary_conditions.constants);
       for (std::size_t k = 0; k < prm.boundary_conditions.conditions.size(); ++k)
         {
           const auto &c = prm.boundary_conditions.conditions[k];

@@ -569,7 +569,7 @@ namespace fe2dem::coupling
     {
       double seconds = 0, evaluations = 0, not_converged = 0;
       double migrated = 0; ///< points sent to another rank by rebalance()
-      double relaxed = 0, relaxed_fallbacks = 0; ///< relaxed tangents given, and probed instead (none there)
+      double relaxed = 0, relaxed_fallbacks = 0; ///< relaxed tangents given, and none there (probed or affine)
       double quiet = 0, quiet_violations = 0; ///< trials answered quietly, commits whose DEM answer differed
       double apart = 0; ///< answers of packings that came apart (DemRveParameters::apart_rule)
     };
@@ -756,7 +756,7 @@ namespace fe2dem::coupling
                   ++stats_.raised;
               }
             else
-              ++stats_.relaxed_fallbacks; // probed below
+              ++stats_.relaxed_fallbacks; // probed below, or the affine tangent of a packing that came apart
           }
       // a packing that came apart and answers its own stress (ApartRule::relaxed_stress) without a network
       // tangent: the affine one of the contacts it has left, not probes of a gas that does not come to rest

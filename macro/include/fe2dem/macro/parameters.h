@@ -4,12 +4,16 @@
 
 #include <fe2dem/coupling/material_parameters.h>
 
+#include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
 namespace dealii
 {
   class ParameterHandler;
+  template <int dim>
+  class FunctionParser;
 }
 
 namespace fe2dem::macro
@@ -145,4 +149,14 @@ namespace fe2dem::macro
 
   /// Splits "e1; e2; ..." into dim expressions (one expression is used for every component).
   std::vector<std::string> split_expressions(const std::string &text, unsigned int n, const std::string &parameter);
+
+  /// 'Boundary conditions/function constants' ("a = 1, b = 2") as names and values, pi included.
+  std::map<std::string, double> parse_function_constants(const std::string &text);
+
+  /// The expressions as a function of x, y, (z,) t, evaluated once: a syntax error is an InputError that
+  /// names the parameter.
+  template <int dim>
+  std::unique_ptr<dealii::FunctionParser<dim>> make_function(const std::vector<std::string> &expressions,
+                                                             const std::map<std::string, double> &constants,
+                                                             const std::string &parameter);
 } // namespace fe2dem::macro
