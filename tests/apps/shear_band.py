@@ -2,7 +2,8 @@
 # scripts/shear-band on synthetic .pvtu files written with VTK the way deal.II writes them (every quad
 # with its own four points, cell fields as point data): a band drawn at a known inclination is found
 # within the angle resolution, a homogeneous field with noise is not taken for a band, and the
-# peak friction and dilatancy angles come out of a hand-made history.csv; scripts/cell-map on a 3D box.
+# peak friction and dilatancy angles come out of a hand-made history.csv; scripts/cell-map on a 3D box;
+# scripts/biaxial-check on hand-made output folders that pass and that fail one requirement each.
 #   usage: shear_band.py SCRIPTS_DIR WORK_DIR
 import json
 import math
@@ -270,6 +271,60 @@ out = subprocess.run([sys.executable, os.path.join(scripts, "shear-band"), pvtu,
                      capture_output=True, text=True)
 check(out.returncode != 0 and "no_such_field" in out.stderr and "strain_xy" in out.stderr,
       "unknown field: exit %d, message %r" % (out.returncode, out.stderr))
+
+
+
+# scripts/biaxial-check: three steps to 10 %, step 2 accepted after a cutback (its failed attempt's
+# residual must not count), a Gaussian band of FWHM `fwhm` in the last solution
+def write_run(folder, fwhm, stress_xx=(-1.001e5, -0.999e5, -1.002e5), final_residual=4e-3, edge=1e4):
+    write_case(folder, cell_mean(gaussian_band(56.0, fwhm), 8, 16))
+    with open(os.path.join(folder, "history.csv"), "w") as f:
+        f.write("step,time,stress_xx,stress_yy,stress_xy,strain_xx,strain_yy,strain_xy,newton_iterations,cutbacks,"
+                "edge_force_0_x,edge_force_1_x,points_apart_committed,wall_time\n")
+        f.write("0,0,-1e5,-1e5,0,0,0,0,0,0,%g,%g,0,1\n" % (edge, -edge))
+        for step, sxx in enumerate(stress_xx, 1):
+            f.write("%d,%g,%g,-2e5,0,%g,%g,0,5,%d,%g,%g,%d,%d\n" % (step, step / 3, sxx, step / 50, -step / 30,
+                                                                 step == 2, edge, -edge, step - 1, 10 * step))
+    with open(os.path.join(folder, "newton.csv"), "w") as f:
+        f.write("step,cutback,iteration,residual,relative_residual,correction_norm,line_search,material_not_converged\n")
+        for step in (1, 2, 3):
+            if step == 2:
+                f.write("2,0,1,1,0.5,0,1,0\n2,0,2,1,0.4,0,1,0\n")
+            cut = int(step == 2)
+            f.write("%d,%d,1,1,0.05,0,1,0\n%d,%d,2,1,%g,0,1,0\n" % (step, cut, step, cut,
+                                                                    final_residual if step == 3 else 3e-3))
+    return folder
+
+
+def biaxial_check(*args):
+    return subprocess.run([sys.executable, os.path.join(scripts, "biaxial-check")] + list(args), capture_output=True,
+                          text=True)
+
+
+run_a, run_b = write_run(os.path.join(work, "run_a"), 0.015), write_run(os.path.join(work, "run_b"), 0.017)
+out = biaxial_check(run_a, run_b, "--json")
+check(out.returncode == 0, "biaxial-check on two passing runs: exit %d, %s%s" % (out.returncode, out.stdout, out.stderr))
+if out.returncode == 0:
+    j = json.loads(out.stdout)
+    a = j["runs"][0]
+    check(abs(a["largest_final_residual"] - 4e-3) < 1e-12, "biaxial-check: final residual %g, expected 4e-3 (the "
+          "accepted attempts' last iterates)" % a["largest_final_residual"])
+    check(abs(a["lateral_volume"] - 2e-3) < 1e-9 and abs(a["lateral_edge"]) < 1e-9 and a["cutbacks"] == 1 and
+          a["points_apart_end"] == 2, "biaxial-check: %s" % a)
+    check(abs(j["width_spread"] - 0.017 / 0.015 + 1) < 0.05, "biaxial-check: width spread %g" % j["width_spread"])
+for label, folder, expected in (
+        ("widths", write_run(os.path.join(work, "run_wide"), 0.025), "FAIL all: band widths"),
+        ("lateral", write_run(os.path.join(work, "run_lateral"), 0.015, stress_xx=(-1e5, -1e5, -1.02e5)),
+         "volume 2.00 %"),
+        ("edge", write_run(os.path.join(work, "run_edge"), 0.015, edge=1.015e4), "edges 1.50 %"),
+        ("residual", write_run(os.path.join(work, "run_residual"), 0.015, final_residual=2e-2), "residual 0.02")):
+    out = biaxial_check(run_a, folder)
+    failed = [line for line in out.stdout.splitlines() if line.startswith("FAIL")]
+    check(out.returncode == 1 and len(failed) == 1 and expected in failed[0],
+          "biaxial-check, a run failing on its %s: exit %d, %r" % (label, out.returncode, out.stdout))
+os.remove(os.path.join(run_b, "newton.csv"))
+out = biaxial_check(run_b)
+check(out.returncode == 2 and "newton.csv" in out.stderr, "biaxial-check, no newton.csv: %r" % out.stderr)
 
 if failures:
     sys.exit("%d failures" % len(failures))
