@@ -13,7 +13,10 @@ shear_band = os.path.join(here, "..", "..", "scripts", "shear-band")
 png, out, args = sys.argv[1], sys.argv[2], sys.argv[3:]
 rows = []
 fig, axes = plt.subplots(1, 3, figsize=(14, 4.2))
-for (label, folder), colour in zip(zip(args[0::2], args[1::2]), ("tab:red", "tab:blue", "tab:green")):
+if len(args) < 2 or len(args) % 2:
+    sys.exit(__doc__)
+for k, (label, folder) in enumerate(zip(args[0::2], args[1::2])):
+    colour = "C%d" % (k % 10)
     strain = {int(r["step"]): -100 * float(r["strain_yy"]) for r in csv.DictReader(open(os.path.join(folder, "history.csv")))}
     points = []
     for pvtu in sorted(glob.glob(os.path.join(folder, "solution-*.pvtu"))):
