@@ -285,6 +285,20 @@ namespace fe2dem::coupling
       return x ^ (x >> 31);
     }
 
+  } // namespace
+
+  unsigned ensemble_member(const DemRveParameters &p, const MaterialPointId &id, const std::array<double, 3> &x)
+  {
+    if (!(p.ensemble_block_size > 0))
+      return mix(id.cell * 64 + id.q) % p.ensemble_size;
+    std::uint64_t h = 0;
+    for (double c : x)
+      h = mix(h ^ static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(c / p.ensemble_block_size))));
+    return h % p.ensemble_size;
+  }
+
+  namespace
+  {
     template <int dim, class Law>
     Rve<dim, Law> prepare(const DemRveParameters &p, const typename Law::Parameters &law, std::uint64_t seed,
                           PointStates states)
@@ -353,7 +367,7 @@ namespace fe2dem::coupling
             }
           std::uint64_t seed = p.seed;
           if (p.packing == "generate" && p.initialisation == "ensemble")
-            seed = p.seed + 1000 * (mix(id.cell * 64 + id.q) % p.ensemble_size);
+            seed = p.seed + 1000 * ensemble_member(p, id, x);
           else if (p.packing == "generate" && p.initialisation == "per point")
             {
               // Used once: not cached, the point holds the only copy.

@@ -193,6 +193,10 @@ namespace fe2dem::coupling
                       "generate: one packing copied to every point, an ensemble of packings (seed + 1000 k) assigned "
                       "by the point id, or a packing per point with its own seed");
     prm.declare_entry("ensemble size", "4", Integer(1), "ensemble: number of packings");
+    prm.declare_entry("ensemble block size", "0", Double(0),
+                      "ensemble: 0 draws a point's packing from its id, so the pattern changes with the mesh; "
+                      "b > 0 [m] draws it from the block floor(x / b) of a grid from the origin, the same on "
+                      "every mesh (points in one block share a packing)");
     prm.declare_entry("number of particles", "400", Integer(2), "generate: particles per RVE");
     prm.declare_entry("minimum radius", "0.9e-3", Double(0), "generate: radii uniform in [min, max] [m]");
     prm.declare_entry("maximum radius", "1.1e-3", Double(0), "generate: [m]");
@@ -292,6 +296,7 @@ namespace fe2dem::coupling
     packing_file         = prm.get("packing file");
     initialisation       = prm.get("initialisation");
     ensemble_size        = prm.get_integer("ensemble size");
+    ensemble_block_size  = prm.get_double("ensemble block size");
     n_particles          = prm.get_integer("number of particles");
     r_min                = prm.get_double("minimum radius");
     r_max                = prm.get_double("maximum radius");

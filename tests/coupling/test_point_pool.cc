@@ -16,6 +16,7 @@
 #include <cmath>
 #include <cstring>
 #include <map>
+#include <set>
 
 using namespace fe2dem::coupling;
 
@@ -944,4 +945,71 @@ TEST(DemRveMaterial, AFrictionFactorOfThePositionScalesThePointsFrictionWherever
     {
       EXPECT_NE(std::string(e.what()).find("Material/DEM RVE/friction factor"), std::string::npos) << e.what();
     }
+}
+
+
+TEST(DemRveMaterial, AnEnsembleByBlocksGivesThePointsOfABlockOnePackingWhateverTheirIds)
+{
+  // `ensemble block size` (issue 26, 3): the packing follows the position, so meshes h and h/2 sample
+  // the same material; by the id (block size 0) it follows the numbering of the points.
+  using Law = fe2dem::micro::LinearSpringDashpot;
+  DemRveParameters p;
+  p.initialisation      = "ensemble";
+  p.ensemble_size       = 8;
+  p.ensemble_block_size = 0.01;
+  std::set<unsigned> members;
+  bool               id_matters = false;
+  for (int i = -10; i < 10; ++i)
+    for (int j = 0; j < 10; ++j)
+      {
+        const std::array<double, 3> corner{0.01 * i + 0.0012, 0.01 * j + 0.0088, 0}, inside{0.01 * i + 0.0093, 0.01 * j + 0.0051, 0};
+        const unsigned              m = ensemble_member(p, MaterialPointId{7, 1}, corner);
+        EXPECT_EQ(ensemble_member(p, MaterialPointId{123456, 3}, inside), m) << i << ", " << j;
+        members.insert(m);
+        DemRveParameters by_id = p;
+        by_id.ensemble_block_size = 0;
+        id_matters |= ensemble_member(by_id, MaterialPointId{std::uint64_t(10 * (i + 10) + j), 0}, corner) !=
+                      ensemble_member(by_id, MaterialPointId{std::uint64_t(10 * (i + 10) + j), 1}, corner);
+      }
+  EXPECT_EQ(members.size(), 8u);
+  EXPECT_TRUE(id_matters);
+
+  // In the pool: two blocks of different packings, every point of a block answers its block's stress.
+  p.n_particles         = 60;
+  p.ensemble_size       = 3;
+  p.ensemble_block_size = 0.5;
+  p.contact_law         = Law::Parameters{};
+  p.rve.loading_steps   = 500;
+  double other = 0.75;
+  while (ensemble_member(p, {}, {other, 0, 0}) == ensemble_member(p, {}, {0.25, 0, 0}))
+    other += 0.5;
+  const auto ids         = local_ids(4);
+  auto       position_of = [&](const MaterialPointId &id) { return std::array<double, 3>{id.cell % 2 ? 0.25 : other, 0, 0}; };
+  std::vector<std::array<double, 3>> positions;
+  for (const auto &id : ids)
+    positions.push_back(position_of(id));
+  auto m = make_dem_rve_material<2>(p, MPI_COMM_WORLD);
+  m->set_point_positions(positions);
+  m->setup(ids);
+  std::vector<MaterialRequest<2>> requests;
+  for (const auto &id : ids)
+    requests.push_back({id, Tensor2<2>{1e-3, 0, 0, -1e-3}});
+  std::vector<MaterialResponse<2>> a;
+  m->evaluate(requests, false, a);
+  double q_range[2][2] = {{1e300, -1e300}, {1e300, -1e300}}; // [block at 0.25][min, max]
+  for (std::size_t k = 0; k < ids.size(); ++k)
+    {
+      ASSERT_NE(a[k].status, MaterialStatus::failed) << a[k].message;
+      auto &r = q_range[position_of(ids[k])[0] == 0.25];
+      r[0] = std::min(r[0], a[k].stress[0] - a[k].stress[3]), r[1] = std::max(r[1], a[k].stress[0] - a[k].stress[3]);
+    }
+  double lowest[2], highest[2];
+  for (int b : {0, 1})
+    {
+      MPI_Allreduce(&q_range[b][0], &lowest[b], 1, MPI_DOUBLE, MPI_MIN, MPI_COMM_WORLD);
+      MPI_Allreduce(&q_range[b][1], &highest[b], 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+    }
+  EXPECT_EQ(lowest[0], highest[0]);
+  EXPECT_EQ(lowest[1], highest[1]);
+  EXPECT_NE(lowest[0], lowest[1]);
 }

@@ -37,6 +37,7 @@ namespace fe2dem::coupling
     std::string packing_file;
     std::string initialisation = "one packing"; ///< one packing | ensemble | per point
     unsigned    ensemble_size  = 4;
+    double      ensemble_block_size = 0; ///< ensemble: 0 by the point id, > 0 by the block of x [m]
     unsigned    n_particles    = 400;
     double      r_min = 0.9e-3, r_max = 1.1e-3, gas_fraction = 0.3;
     unsigned    seed = 1;
@@ -122,6 +123,11 @@ namespace fe2dem::coupling
   /// a system of the same dimension and contact law; returns the DEM steps of its last committed answer.
   template <int dim, class Law>
   double load_point_bytes(const std::vector<char> &bytes, micro::DemSystem<dim, Law> &system);
+
+  /// The ensemble packing (0 .. ensemble size - 1) of the point `id` at `x`: drawn from the id, or with
+  /// `ensemble block size` b > 0 from the block floor(x / b) of a grid from the origin, so that every
+  /// mesh samples the same material field (a mesh-convergence study compares like with like).
+  unsigned ensemble_member(const DemRveParameters &p, const MaterialPointId &id, const std::array<double, 3> &x);
 
   /// Prepares the packings of the prm (all ranks prepare the same ones, deterministically) and
   /// returns the pool. Throws base::InputError for bad input.
