@@ -981,8 +981,9 @@ TEST(DemRveMaterial, AnEnsembleByBlocksGivesThePointsOfABlockOnePackingWhateverT
   p.contact_law         = Law::Parameters{};
   p.rve.loading_steps   = 500;
   double other = 0.75;
-  while (ensemble_member(p, {}, {other, 0, 0}) == ensemble_member(p, {}, {0.25, 0, 0}))
+  for (int k = 0; k < 64 && ensemble_member(p, {}, {other, 0, 0}) == ensemble_member(p, {}, {0.25, 0, 0}); ++k)
     other += 0.5;
+  ASSERT_NE(ensemble_member(p, {}, {other, 0, 0}), ensemble_member(p, {}, {0.25, 0, 0})) << "no block of another packing";
   const auto ids         = local_ids(4);
   auto       position_of = [&](const MaterialPointId &id) { return std::array<double, 3>{id.cell % 2 ? 0.25 : other, 0, 0}; };
   std::vector<std::array<double, 3>> positions;
