@@ -13,6 +13,7 @@
 #include <mpi.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <map>
@@ -47,6 +48,20 @@ namespace
     for (int k = 0; k < n_per_rank; ++k)
       ids.push_back(MaterialPointId{static_cast<std::uint64_t>(k * n_ranks() + rank()), static_cast<std::uint32_t>(k % 4)});
     return ids;
+  }
+
+  /// Over all ranks, the lowest and highest value of each of two groups: {{low 0, high 0}, {low 1, high 1}}.
+  std::array<std::array<double, 2>, 2> global_ranges(const std::vector<std::pair<int, double>> &grouped_values)
+  {
+    std::array<std::array<double, 2>, 2> local{{{1e300, -1e300}, {1e300, -1e300}}}, global{};
+    for (const auto &[group, value] : grouped_values)
+      local[group][0] = std::min(local[group][0], value), local[group][1] = std::max(local[group][1], value);
+    for (int group : {0, 1})
+      {
+        MPI_Allreduce(&local[group][0], &global[group][0], 1, MPI_DOUBLE, MPI_MIN, MPI_COMM_WORLD);
+        MPI_Allreduce(&local[group][1], &global[group][1], 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+      }
+    return global;
   }
 
   template <int dim>
@@ -882,23 +897,16 @@ TEST(DemRveMaterial, AFrictionFactorOfThePositionScalesThePointsFrictionWherever
       m->commit();
     }
   // One packing at every point: the deviatoric stress differs by the position alone.
-  double q_range[2][2] = {{1e300, 0}, {1e300, 0}}; // [frictional][min, max]
+  std::vector<std::pair<int, double>> q; // (frictional, |q|)
   for (std::size_t k = 0; k < ids.size(); ++k)
     {
       ASSERT_NE(a[k].status, MaterialStatus::failed) << a[k].message;
-      const double q = std::abs(a[k].stress[0] - a[k].stress[3]);
-      auto        &r = q_range[position_of(ids[k])[0] >= 0.5];
-      r[0] = std::min(r[0], q), r[1] = std::max(r[1], q);
+      q.emplace_back(position_of(ids[k])[0] >= 0.5, std::abs(a[k].stress[0] - a[k].stress[3]));
     }
-  double lowest[2], highest[2];
-  for (int f : {0, 1})
-    {
-      MPI_Allreduce(&q_range[f][0], &lowest[f], 1, MPI_DOUBLE, MPI_MIN, MPI_COMM_WORLD);
-      MPI_Allreduce(&q_range[f][1], &highest[f], 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
-    }
-  EXPECT_EQ(lowest[0], highest[0]);
-  EXPECT_EQ(lowest[1], highest[1]);
-  EXPECT_LT(highest[0], 0.8 * lowest[1]) << "frictionless " << highest[0] << ", frictional " << lowest[1];
+  const auto range = global_ranges(q);
+  EXPECT_EQ(range[0][0], range[0][1]);
+  EXPECT_EQ(range[1][0], range[1][1]);
+  EXPECT_LT(range[0][1], 0.8 * range[1][0]) << "frictionless " << range[0][1] << ", frictional " << range[1][0];
 
   auto &pool = dynamic_cast<PointPool<2, DemPoint<2, Law>> &>(*moving);
   pool.reassign(opposite_owners(pool.n_points()));
@@ -997,20 +1005,14 @@ TEST(DemRveMaterial, AnEnsembleByBlocksGivesThePointsOfABlockOnePackingWhateverT
     requests.push_back({id, Tensor2<2>{1e-3, 0, 0, -1e-3}});
   std::vector<MaterialResponse<2>> a;
   m->evaluate(requests, false, a);
-  double q_range[2][2] = {{1e300, -1e300}, {1e300, -1e300}}; // [block at 0.25][min, max]
+  std::vector<std::pair<int, double>> q; // (in the block at 0.25, q)
   for (std::size_t k = 0; k < ids.size(); ++k)
     {
       ASSERT_NE(a[k].status, MaterialStatus::failed) << a[k].message;
-      auto &r = q_range[position_of(ids[k])[0] == 0.25];
-      r[0] = std::min(r[0], a[k].stress[0] - a[k].stress[3]), r[1] = std::max(r[1], a[k].stress[0] - a[k].stress[3]);
+      q.emplace_back(position_of(ids[k])[0] == 0.25, a[k].stress[0] - a[k].stress[3]);
     }
-  double lowest[2], highest[2];
-  for (int b : {0, 1})
-    {
-      MPI_Allreduce(&q_range[b][0], &lowest[b], 1, MPI_DOUBLE, MPI_MIN, MPI_COMM_WORLD);
-      MPI_Allreduce(&q_range[b][1], &highest[b], 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
-    }
-  EXPECT_EQ(lowest[0], highest[0]);
-  EXPECT_EQ(lowest[1], highest[1]);
-  EXPECT_NE(lowest[0], lowest[1]);
+  const auto range = global_ranges(q);
+  EXPECT_EQ(range[0][0], range[0][1]);
+  EXPECT_EQ(range[1][0], range[1][1]);
+  EXPECT_NE(range[0][0], range[1][0]);
 }
