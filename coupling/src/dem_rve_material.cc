@@ -5,6 +5,7 @@
 #include <fe2dem/micro/packing_file.h>
 #include <fe2dem/micro/state_bytes.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <iomanip>
@@ -293,7 +294,11 @@ namespace fe2dem::coupling
       return mix(id.cell * 64 + id.q) % p.ensemble_size;
     std::uint64_t h = 0;
     for (double c : x)
-      h = mix(h ^ static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(c / p.ensemble_block_size))));
+      {
+        // clamped into int64's range: a block size absurdly small against x saturates instead of overflowing
+        const double block = std::clamp(std::floor(c / p.ensemble_block_size), -9.0e18, 9.0e18);
+        h                  = mix(h ^ static_cast<std::uint64_t>(static_cast<std::int64_t>(block)));
+      }
     return h % p.ensemble_size;
   }
 

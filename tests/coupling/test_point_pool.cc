@@ -982,6 +982,16 @@ TEST(DemRveMaterial, AnEnsembleByBlocksGivesThePointsOfABlockOnePackingWhateverT
   EXPECT_EQ(members.size(), 8u);
   EXPECT_TRUE(id_matters);
 
+  // A block size absurdly small against x saturates the block index at +-9e18 (no int64 overflow).
+  DemRveParameters tiny = p, unit = p;
+  tiny.ensemble_block_size = 1e-300;
+  unit.ensemble_block_size = 1;
+  for (double sign : {1.0, -1.0})
+    {
+      EXPECT_EQ(ensemble_member(tiny, {}, {sign * 0.02, 0, 0}), ensemble_member(unit, {}, {sign * 9e18, 0, 0}));
+      EXPECT_EQ(ensemble_member(tiny, {}, {sign * 3.0, 0, 0}), ensemble_member(unit, {}, {sign * 9e18, 0, 0}));
+    }
+
   // In the pool: two blocks of different packings, every point of a block answers its block's stress.
   p.n_particles         = 60;
   p.ensemble_size       = 3;
