@@ -34,8 +34,9 @@ for a in sorted(glob.glob(os.path.join(coarse, "solution-*.pvtu"))):
         k = min(range(len(vb)), key=lambda j: abs(cb.centres[j][0] - x) / cb.sizes[j][0] + abs(cb.centres[j][1] - y) / cb.sizes[j][1])
         diffs.append(vb[k] - v)
     rms = math.sqrt(sum(d * d for d in diffs) / len(diffs)) / math.sqrt(sum(v * v for v in va) / len(va))
-    rows.append([step, "%.3g" % strain.get(step, float("nan")), "%.3f" % rms, "%.3f" % max(abs(d) for d in diffs)])
-    print("step %3d  axial strain %5.2f %%  relative RMS difference %.3f  largest %.3f" % (step, strain.get(step, float("nan")), rms, max(abs(d) for d in diffs)))
+    largest, e = max(abs(d) for d in diffs), strain.get(step, float("nan"))
+    rows.append([step, "%.3g" % e, "%.3f" % rms, "%.3f" % largest])
+    print("step %3d  axial strain %5.2f %%  relative RMS difference %.3f  largest %.3f" % (step, e, rms, largest))
 if len(sys.argv) > 3:
     with open(sys.argv[3], "w", newline="") as f:
         w = csv.writer(f)
