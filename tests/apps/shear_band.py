@@ -213,6 +213,30 @@ if r:
     check(abs(r["band"]["angle"] - 124.0) <= 4.0, "band beside a boundary layer: found at %g deg, expected 124"
           % r["band"]["angle"])
 
+# a band and a steep strip near the right side (as the FE2 biaxial's corner strip): the strip is the
+# strongest; --angles 45:65 finds the band at 56 deg and the width across it
+def two_bands(x, y):
+    return max(band(100.0, x0=0.04, half_width=0.002, inside=4.0)(x, y),
+               cell_mean(gaussian_band(56.0, 0.015), 8, 16)(x, y))
+
+
+two = write_case(os.path.join(work, "two_bands"), two_bands)
+r = run(two)
+if r:
+    check(abs(r["band"]["angle"] - 100.0) <= 4.0, "two bands: the strongest found at %g deg, expected 100" % r["band"]["angle"])
+out = subprocess.run([sys.executable, os.path.join(scripts, "shear-band"), two, "--json", "--angles", "45:65"],
+                     capture_output=True, text=True)
+check(out.returncode == 0, "--angles 45:65: exit %d, %s" % (out.returncode, out.stderr))
+if out.returncode == 0:
+    b = json.loads(out.stdout)["band"]
+    check(abs(b["angle"] - 56.0) <= 4.0 and 45.0 <= b["angle"] <= 65.0, "--angles 45:65: band at %g deg" % b["angle"])
+    check(b["width"] is not None and abs(b["width"] - 0.015) < 0.15 * 0.015, "--angles 45:65: width %s" % b["width"])
+for bad in ("60:40", "x:50", "10:200"):
+    out = subprocess.run([sys.executable, os.path.join(scripts, "shear-band"), two, "--angles", bad],
+                         capture_output=True, text=True)
+    check(out.returncode != 0 and "--angles " + bad in out.stderr, "--angles %s: exit %d, %r" % (bad, out.returncode,
+                                                                                             out.stderr))
+
 
 def write_case_3d(folder, strain_of, n=(2, 2, 4), size=(0.05, 0.05, 0.1)):
     """A box of hexahedra, each with its own eight points; strain_of(x, y, z) gives the six components."""
@@ -322,6 +346,13 @@ for label, folder, expected in (
     failed = [line for line in out.stdout.splitlines() if line.startswith("FAIL")]
     check(out.returncode == 1 and len(failed) == 1 and expected in failed[0],
           "biaxial-check, a run failing on its %s: exit %d, %r" % (label, out.returncode, out.stdout))
+# --band-angles: the strips searched are those of the range, on every folder
+for lo, hi in ((45, 65), (150, 170)):
+    out = biaxial_check(run_a, run_b, "--json", "--band-angles", "%d:%d" % (lo, hi))
+    angles = [r["band"]["angle"] for r in json.loads(out.stdout)["runs"]] if out.stdout else []
+    check(len(angles) == 2 and all(lo <= a <= hi for a in angles), "--band-angles %d:%d: %r" % (lo, hi, out.stdout))
+    if lo == 45:
+        check(out.returncode == 0 and all(abs(a - 56) <= 4 for a in angles), "--band-angles 45:65: %r" % out.stdout)
 os.remove(os.path.join(run_b, "newton.csv"))
 out = biaxial_check(run_b)
 check(out.returncode == 2 and "newton.csv" in out.stderr, "biaxial-check, no newton.csv: %r" % out.stderr)
