@@ -1,8 +1,9 @@
 #!/usr/bin/python3
 """The shear band of FE2 biaxial runs against the axial strain (issue 26, 3): its width (FWHM across
 the strongest strip), its contrast and its inclination, as scripts/shear-band --json reports them for
-every solution-NNNNN.pvtu of each run's output folder; writes the figures as CSV too.
-usage: plot_band_width.py PNG CSV LABEL FOLDER [LABEL FOLDER ...]"""
+every solution-NNNNN.pvtu of each run's output folder; writes the figures as CSV too. --angles LO:HI
+(shear-band's): the strongest strip inclined LO to HI degrees.
+usage: plot_band_width.py [--angles LO:HI] PNG CSV LABEL FOLDER [LABEL FOLDER ...]"""
 import csv, glob, json, os, subprocess, sys
 import matplotlib
 matplotlib.use("Agg")
@@ -10,6 +11,11 @@ import matplotlib.pyplot as plt
 
 here = os.path.dirname(os.path.abspath(__file__))
 shear_band = os.path.join(here, "..", "..", "scripts", "shear-band")
+angles = []
+if len(sys.argv) > 2 and sys.argv[1] == "--angles":
+    angles, sys.argv[1:3] = sys.argv[1:3], []
+if len(sys.argv) < 3:
+    sys.exit(__doc__)
 png, out, args = sys.argv[1], sys.argv[2], sys.argv[3:]
 rows = []
 fig, axes = plt.subplots(1, 3, figsize=(14, 4.2))
@@ -23,7 +29,7 @@ for k, (label, folder) in enumerate(zip(args[0::2], args[1::2])):
         step = int(os.path.basename(pvtu)[9:14])
         if step == 0 or step not in strain:
             continue
-        b = json.loads(subprocess.run([shear_band, pvtu, "--json"], capture_output=True, text=True, check=True).stdout)["band"]
+        b = json.loads(subprocess.run([shear_band, pvtu, "--json"] + angles, capture_output=True, text=True, check=True).stdout)["band"]
         points.append((strain[step], 100 * b["width"], b["contrast"], b["angle"]))
         rows.append([label, step, "%.4g" % strain[step], "%.4g" % b["width"], "%.4g" % b["contrast"], "%.0f" % b["angle"],
                      "%.4g" % b["cell_size"]])
